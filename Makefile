@@ -1,0 +1,34 @@
+# nh-envs: `make test` on a fresh machine builds .venv and runs the default test suite.
+PY      ?= python3
+VENV    := .venv
+VPY     := $(VENV)/bin/python
+STAMP   := $(VENV)/.installed
+
+.PHONY: test bench lint venv clean test-slow
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(VPY) || $(PY) -m venv $(VENV)
+	$(VPY) -m pip install --quiet --upgrade pip
+	# torch first, pinned: the CPU wheel that lies on disk (a range would pull a CUDA build)
+	$(VPY) -m pip install --quiet torch==2.13.0
+	$(VPY) -m pip install --quiet -e ".[all,dev]"
+	touch $(STAMP)
+
+test: $(STAMP)
+	SDL_VIDEODRIVER=dummy $(VPY) -m pytest -q -n 2 tests
+
+test-slow: $(STAMP)
+	SDL_VIDEODRIVER=dummy $(VPY) -m pytest -q -m slow tests
+
+bench: $(STAMP)
+	$(VENV)/bin/nh-envs bench --suite default --policies all --out results/
+
+lint: $(STAMP)
+	$(VPY) -m ruff check nh_envs baselines agents tests benchmarks
+	$(VPY) -m ruff format --check nh_envs baselines agents tests benchmarks
+	$(VPY) -m mypy
+
+clean:
+	rm -rf $(VENV) build *.egg-info

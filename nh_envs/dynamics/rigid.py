@@ -1,0 +1,212 @@
+"""Rigid plant: reduced nonholonomic dynamics with the no-slip constraints (ε = 0).
+
+State
+    ``s = (x, y, θ, φR, φL, v, ω)``: pose of the axle midpoint P0 [m, m, rad], wheel angles
+    [rad], forward speed of P0 [m/s] and yaw rate [rad/s]. Batched arrays have shape (N, 7).
+Input
+    ``τ = (τR, τL)`` wheel torques [N m], saturated at ``±torque_limit``; ``τ_d = (d_v, d_ω)``
+    a bounded generalised disturbance [N, N m] (001's τ_d), held over the step.
+Parameters
+    :class:`nh_envs.params.RobotParams` (scalar) or ``BatchedRobotParams`` (one row per robot).
+
+Equations (``shared/spec/models.md``, "Rigid model"; 001 eqs. 6, 9-11 rewritten at P0, and
+Dhaouadi & Hatab 2013)::
+
+    ẋ = v cos θ,  ẏ = v sin θ,  θ̇ = ω                            (001 eq. 6, a = 0 at P0)
+    ΩR = (v + bω)/r,  ΩL = (v − bω)/r                              (no-slip rolling)
+    M̄ ν̇ + C(ν) ν + F(ν) = B̄ τ + τ_d                               (001 eq. 11)
+    M̄ = diag(m + 2 I_w/r²,  I_G + m a² + 2 b² I_w/r²)
+    C(ν) = [[0, −m a ω], [m a ω, 0]],   B̄ = (1/r) [[1, 1], [b, −b]]
+    F(ν) = B̄ τ_f(Ω),  τ_f,i = c_v Ω_i + c_c tanh(Ω_i/Ω_s)          (per-wheel shaft friction)
+
+Every function is written on *components* (floats or ``(N,)`` arrays) with the math library
+``m`` passed in (``math`` or ``numpy``), so the single env's scalar fast path and the batched
+vector env run the same formulas.
+"""
+
+from __future__ import annotations
+
+import math
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from .integrators import rk4_substeps
+
+__all__ = [
+    "STATE_DIM",
+    "wheel_speeds",
+    "body_velocity",
+    "shaft_friction",
+    "saturate",
+    "generalized_force",
+    "accelerations",
+    "derivatives",
+    "inverse_dynamics",
+    "kinetic_energy",
+    "rhs",
+    "step",
+    "step_components",
+    "initial_state",
+]
+
+STATE_DIM = 7
+X, Y, TH, PHR, PHL, V, W = range(7)
+
+
+def wheel_speeds(v: Any, w: Any, p: Any) -> tuple[Any, Any]:
+    """ΩR = (v + bω)/r, ΩL = (v − bω)/r  [rad/s] (no-slip rolling, models.md)."""
+    return (v + p.half_track * w) / p.wheel_radius, (v - p.half_track * w) / p.wheel_radius
+
+
+def body_velocity(om_r: Any, om_l: Any, p: Any) -> tuple[Any, Any]:
+    """Inverse of :func:`wheel_speeds`: v = r (ΩR + ΩL)/2, ω = r (ΩR − ΩL)/(2b)."""
+    return (
+        0.5 * p.wheel_radius * (om_r + om_l),
+        0.5 * p.wheel_radius * (om_r - om_l) / p.half_track,
+    )
+
+
+def shaft_friction(om: Any, p: Any, m: ModuleType = np) -> Any:
+    """τ_f,i = c_v Ω_i + c_c tanh(Ω_i / Ω_s) [N m] (models.md, per-wheel shaft friction)."""
+    return p.viscous_friction * om + p.coulomb_friction * m.tanh(om / p.coulomb_speed)
+
+
+def saturate(tau: Any, p: Any) -> Any:
+    """Clip each wheel torque to ``±torque_limit`` (arrays; broadcast over rows)."""
+    lim = np.asarray(p.torque_limit, dtype=float)
+    if lim.ndim == 1:
+        lim = lim[:, None]
+    return np.clip(tau, -lim, lim)
+
+
+def generalized_force(
+    tau_r: Any, tau_l: Any, om_r: Any, om_l: Any, d_v: Any, d_w: Any, p: Any, m: ModuleType = np
+) -> tuple[Any, Any]:
+    """Q = B̄ (τ − τ_f(Ω)) + τ_d: (force along the heading [N], yaw moment [N m])."""
+    net_r = tau_r - shaft_friction(om_r, p, m)
+    net_l = tau_l - shaft_friction(om_l, p, m)
+    return (net_r + net_l) / p.wheel_radius + d_v, p.half_track * (
+        net_r - net_l
+    ) / p.wheel_radius + d_w
+
+
+def accelerations(
+    v: Any, w: Any, tau_r: Any, tau_l: Any, d_v: Any, d_w: Any, p: Any, m: ModuleType = np
+) -> tuple[Any, Any]:
+    """ν̇ = M̄⁻¹ (B̄ τ + τ_d − C(ν) ν − F(ν)) (001 eq. 11, written out in models.md)::
+
+    (m + 2I_w/r²) v̇ − m a ω² = (τR + τL − τ_f,R − τ_f,L)/r + d_v
+    (I_G + m a² + 2b²I_w/r²) ω̇ + m a v ω = b(τR − τL − τ_f,R + τ_f,L)/r + d_ω
+    """
+    om_r, om_l = wheel_speeds(v, w, p)
+    q_v, q_w = generalized_force(tau_r, tau_l, om_r, om_l, d_v, d_w, p, m)
+    ma = p.mass * p.com_offset
+    return (q_v + ma * w * w) / p.mass_eff, (q_w - ma * v * w) / p.inertia_eff
+
+
+def derivatives(
+    x: Any,
+    y: Any,
+    th: Any,
+    phr: Any,
+    phl: Any,
+    v: Any,
+    w: Any,
+    tau_r: Any,
+    tau_l: Any,
+    d_v: Any,
+    d_w: Any,
+    p: Any,
+    m: ModuleType = np,
+) -> tuple[Any, ...]:
+    """ṡ for the state components ``(x, y, θ, φR, φL, v, ω)``."""
+    om_r, om_l = wheel_speeds(v, w, p)
+    vd, wd = accelerations(v, w, tau_r, tau_l, d_v, d_w, p, m)
+    return (v * m.cos(th), v * m.sin(th), w, om_r, om_l, vd, wd)
+
+
+def inverse_dynamics(
+    v: Any, w: Any, vd: Any, wd: Any, p: Any, d_v: Any = 0.0, d_w: Any = 0.0, m: ModuleType = np
+) -> tuple[Any, Any]:
+    """τ = B̄⁻¹ [M̄ ν̇ + C(ν) ν + F(ν) − τ_d]: the torques that give the accelerations ν̇.
+
+    ``B̄⁻¹ = (r/2) [[1, 1/b], [1, −1/b]]``. Used by the computed-torque controllers and by the
+    references' feasibility check (one formula, one place).
+    """
+    om_r, om_l = wheel_speeds(v, w, p)
+    ma = p.mass * p.com_offset
+    f_v = p.mass_eff * vd - ma * w * w - d_v  # required (B̄ τ_net)_v
+    f_w = p.inertia_eff * wd + ma * v * w - d_w  # required (B̄ τ_net)_ω
+    half_r = 0.5 * p.wheel_radius
+    net_r = half_r * (f_v + f_w / p.half_track)
+    net_l = half_r * (f_v - f_w / p.half_track)
+    return net_r + shaft_friction(om_r, p, m), net_l + shaft_friction(om_l, p, m)
+
+
+def kinetic_energy(v: Any, w: Any, p: Any) -> Any:
+    """½ νᵀ M̄ ν [J] (conserved with τ = 0 and no friction, since C is skew)."""
+    return 0.5 * (p.mass_eff * v * v + p.inertia_eff * w * w)
+
+
+def rhs(state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, p: Any) -> np.ndarray:
+    """Batched ``ṡ = f(s, τ, τ_d)`` on arrays ``(N, 7), (N, 2), (N, 2) -> (N, 7)``."""
+    out = derivatives(*state.T, *torque.T, *disturbance.T, p, np)
+    return np.stack(out, axis=-1)
+
+
+def step_components(
+    s: tuple[Any, ...],
+    tau_r: Any,
+    tau_l: Any,
+    d_v: Any,
+    d_w: Any,
+    p: Any,
+    dt: float,
+    n_sub: int,
+    m: ModuleType = np,
+) -> tuple[Any, ...]:
+    """Advance the component tuple ``s`` by ``dt`` with torques held (RK4, ``n_sub`` substeps).
+
+    Torques must already be saturated.
+    """
+    return rk4_substeps(derivatives, s, dt, n_sub, tau_r, tau_l, d_v, d_w, p, m)
+
+
+def step(
+    state: np.ndarray,
+    torque: np.ndarray,
+    p: Any,
+    dt: float,
+    n_sub: int = 2,
+    disturbance: np.ndarray | None = None,
+) -> np.ndarray:
+    """Batched rigid step ``(N, 7) -> (N, 7)``: saturate τ, then RK4 over ``dt``."""
+    state = np.asarray(state, dtype=float)
+    tau = saturate(np.asarray(torque, dtype=float), p)
+    d = np.zeros_like(tau) if disturbance is None else np.asarray(disturbance, dtype=float)
+    out = step_components(tuple(state.T), *tau.T, *d.T, p, dt, n_sub, np)
+    return np.stack(out, axis=-1)
+
+
+def initial_state(pose: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+    """State rows ``(x, y, θ, 0, 0, v, ω)`` from poses ``(N, 3)`` and velocities ``(N, 2)``."""
+    pose = np.atleast_2d(np.asarray(pose, dtype=float))
+    vel = np.atleast_2d(np.asarray(velocity, dtype=float))
+    n = pose.shape[0]
+    return np.concatenate([pose, np.zeros((n, 2)), vel], axis=1)
+
+
+def scalar_step(
+    s: tuple[float, ...],
+    tau_r: float,
+    tau_l: float,
+    d_v: float,
+    d_w: float,
+    p: Any,
+    dt: float,
+    n_sub: int,
+) -> tuple[float, ...]:
+    """The single env's fast path: :func:`step_components` on floats with ``math``."""
+    return step_components(s, tau_r, tau_l, d_v, d_w, p, dt, n_sub, math)
