@@ -31,6 +31,20 @@ import numpy as np
 __all__ = ["RobotParams", "PRESETS", "get_robot", "stack_params", "BatchedRobotParams"]
 
 
+def _mass_eff(p: Any) -> Any:
+    """M̄₁₁ = m + 2 I_w / r² [kg]."""
+    return p.mass + 2.0 * p.wheel_inertia / p.wheel_radius**2
+
+
+def _inertia_eff(p: Any) -> Any:
+    """M̄₂₂ = I_G + m a² + 2 b² I_w / r² [kg m²]."""
+    return (
+        p.inertia
+        + p.mass * p.com_offset**2
+        + 2.0 * p.half_track**2 * p.wheel_inertia / p.wheel_radius**2
+    )
+
+
 def _finite(name: str, value: float) -> None:
     if not isinstance(value, (int, float, np.floating, np.integer)) or isinstance(value, bool):
         raise ValueError(f"RobotParams.{name} must be a real number, got {value!r}")
@@ -57,10 +71,13 @@ class RobotParams:
     coulomb_speed: float = 0.1  # Omega_s, tanh smoothing speed of the Coulomb term [rad/s]
     lookahead: float = 0.0  # l, output point ahead of P0 used by 003's controller [m]
     name: str = field(default="custom", compare=False)  # preset name, for display only
+    # derived, computed once in __post_init__ (read by the hot scalar path)
+    mass_eff: float = field(init=False, repr=False, compare=False)  # M̄₁₁ [kg]
+    inertia_eff: float = field(init=False, repr=False, compare=False)  # M̄₂₂ [kg m^2]
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
-            if f.name != "name":
+            if f.init and f.name != "name":
                 _finite(f.name, getattr(self, f.name))
         rules = (
             ("mass", self.mass > 0, "must be > 0"),
@@ -77,21 +94,10 @@ class RobotParams:
         for name, ok, rule in rules:
             if not ok:
                 raise ValueError(f"RobotParams.{name} {rule}, got {getattr(self, name)!r}")
-
-    # -- derived quantities (models.md, rigid model) --------------------------------
-    @property
-    def mass_eff(self) -> float:
-        """M̄₁₁ = m + 2 I_w / r² [kg] (001 eq. 11 at P0, with wheel inertia)."""
-        return self.mass + 2.0 * self.wheel_inertia / self.wheel_radius**2
-
-    @property
-    def inertia_eff(self) -> float:
-        """M̄₂₂ = I_G + m a² + 2 b² I_w / r² [kg m²]."""
-        return (
-            self.inertia
-            + self.mass * self.com_offset**2
-            + 2.0 * self.half_track**2 * self.wheel_inertia / self.wheel_radius**2
-        )
+        # derived quantities (models.md, rigid model; 001 eq. 11 at P0 with wheel inertia):
+        # M̄ = diag(m + 2 I_w / r², I_G + m a² + 2 b² I_w / r²)
+        object.__setattr__(self, "mass_eff", _mass_eff(self))
+        object.__setattr__(self, "inertia_eff", _inertia_eff(self))
 
     def replace(self, **changes: Any) -> RobotParams:
         """``dataclasses.replace`` with validation; unknown fields raise ``TypeError``."""
@@ -202,18 +208,14 @@ class BatchedRobotParams:
 
     @property
     def mass_eff(self) -> np.ndarray:
-        return self.mass + 2.0 * self.wheel_inertia / self.wheel_radius**2
+        return _mass_eff(self)
 
     @property
     def inertia_eff(self) -> np.ndarray:
-        return (
-            self.inertia
-            + self.mass * self.com_offset**2
-            + 2.0 * self.half_track**2 * self.wheel_inertia / self.wheel_radius**2
-        )
+        return _inertia_eff(self)
 
 
-_NUMERIC = [f.name for f in dataclasses.fields(RobotParams) if f.name != "name"]
+_NUMERIC = [f.name for f in dataclasses.fields(RobotParams) if f.init and f.name != "name"]
 
 
 def stack_params(robots: list[RobotParams]) -> BatchedRobotParams:

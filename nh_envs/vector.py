@@ -1,0 +1,299 @@
+"""A native batched ``VectorEnv``: N robots stepped by one call of the same dynamics.
+
+``gym.make_vec("nh_envs/Tracking-v0", num_envs=N, vectorization_mode="vector_entry_point")``
+builds it. It follows Gymnasium 1.x's ``NEXT_STEP`` autoreset: the step after an episode ends
+resets that sub-env (its action is ignored) and returns the first observation of the next
+episode with reward 0. ``reset(seed=s)`` seeds sub-env ``i`` with ``s + i``, as
+``SyncVectorEnv`` does, so N single envs seeded ``s + i`` give the same rollouts (tested).
+
+The batched path runs the plant's batched ``step`` and the task's component functions with
+``numpy`` on ``(N,)`` arrays: the formulas are those of the single env (:mod:`nh_envs.env`,
+:mod:`nh_envs.tasks`). With ``randomize=`` (a new robot and reference per episode and per
+sub-env) the sub-envs no longer share one model, and the vector env steps N single envs in a
+loop instead (same results, slower).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from .env import Episode, NonholonomicEnv, new_episode, observe_components
+from .tasks import tracking_reward
+
+__all__ = ["NonholonomicVectorEnv"]
+
+
+class NonholonomicVectorEnv(VectorEnv):
+    """N :class:`~nh_envs.env.NonholonomicEnv` robots in one batched simulation."""
+
+    metadata: dict[str, Any] = {  # noqa: RUF012
+        "render_modes": [],
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(self, num_envs: int = 1, task: str = "tracking", **kwargs: Any) -> None:
+        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if kwargs.get("render_mode") is not None:
+            raise ValueError("the native vector env does not render; use gym.make for one env")
+        self.num_envs = int(num_envs)
+        self._template = NonholonomicEnv(task, **kwargs)
+        self._kwargs = {"task": task, **kwargs}
+        t = self._template
+        self.config = t.config
+        self.task = t.task
+        self.plant = t.plant
+        self.observation_names = t.observation_names
+        self.single_observation_space: spaces.Box = t.observation_space
+        self.single_action_space: spaces.Box = t.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._looped = t.randomizer is not None
+        self._envs: list[NonholonomicEnv] = []
+        if self._looped:
+            self._envs = [NonholonomicEnv(task, **kwargs) for _ in range(self.num_envs)]
+        self._rngs: list[np.random.Generator] = []
+        self._started = False
+
+    # -- reset ------------------------------------------------------------------------
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        n = self.num_envs
+        if seed is None or isinstance(seed, (int, np.integer)):
+            seeds: list[int | None] = (
+                [None] * n if seed is None else [int(seed) + i for i in range(n)]
+            )
+        else:
+            if len(seed) != n:
+                raise ValueError(f"reset got {len(seed)} seeds for {n} envs")
+            seeds = list(seed)
+        self._autoreset = np.zeros(n, dtype=bool)
+        self._started = True
+        if self._looped:
+            res = [e.reset(seed=s, options=options) for e, s in zip(self._envs, seeds)]
+            self._last_obs = np.stack([o for o, _ in res])
+            return self._last_obs.copy(), self._stack_infos([i for _, i in res])
+        # each sub-env draws from its own generator, seeded as a single env's reset(seed=s + i)
+        if seed is not None or len(self._rngs) != n:
+            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        d = self.plant.state_dim
+        self._state = np.zeros((n, d))
+        self._k = np.zeros(n, dtype=np.int64)
+        self._prev_action = np.zeros((n, 2))
+        self._torque = np.zeros((n, 2))
+        self._mem = np.zeros(n)
+        self._episodes: list[Episode] = [None] * n  # type: ignore[list-item]
+        self._last_obs = np.zeros((n, *self.single_observation_space.shape), dtype=np.float32)
+        self._reset_rows(np.arange(n), options)
+        obs, info = self._observe(np.ones(n, dtype=bool))
+        self._last_obs = obs
+        return obs.copy(), info
+
+    def _reset_rows(self, rows: np.ndarray, options: dict[str, Any] | None = None) -> None:
+        cfg = self.config
+        robot = self._template.true_robot
+        for i in rows:
+            ep = new_episode(cfg, self.task, self._rngs[i], options)
+            self._episodes[i] = ep
+            self._state[i] = self.plant.initial_state(
+                np.array([ep.pose]), np.array([ep.velocity]), robot
+            )[0]
+            mem = self.task.new_memory(ep.pose[0], ep.pose[1])
+            self._mem[i] = mem[0] if mem else 0.0
+        self._k[rows] = 0
+        self._prev_action[rows] = 0.0
+        self._torque[rows] = 0.0
+
+    # -- step -------------------------------------------------------------------------
+    def step(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        a = np.asarray(actions, dtype=float)
+        n = self.num_envs
+        if a.shape != (n, 2):
+            raise ValueError(f"actions must have shape ({n}, 2), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            bad = np.flatnonzero(~np.all(np.isfinite(a), axis=1)).tolist()
+            raise ValueError(f"actions must be finite; non-finite rows {bad}")
+        a = np.clip(a, -1.0, 1.0)
+        if self._looped:
+            return self._step_looped(a)
+
+        cfg = self.config
+        robot = self._template.true_robot
+        resetting = self._autoreset
+        active = ~resetting
+        if cfg.action_delay:
+            applied = np.where((self._k > 0)[:, None], self._prev_action, 0.0)
+        else:
+            applied = a
+        torque = applied * robot.torque_limit
+        if any(ep.disturbance is not None for ep in self._episodes):
+            t_now = self._k * cfg.dt
+            dist = np.array(
+                [
+                    ep.disturbance(float(ti)) if ep.disturbance is not None else (0.0, 0.0)
+                    for ep, ti in zip(self._episodes, t_now)
+                ]
+            )
+        else:
+            dist = np.zeros((n, 2))
+        new_state = self.plant.step(self._state, torque, dist, robot, cfg.dt)
+        finite = self.plant.is_finite(new_state)
+        failed = active & ~finite
+        ok = active & finite
+        self._state[ok] = new_state[ok]
+        self._k[active] += 1
+        self._torque[ok] = torque[ok]
+        pa = self._prev_action.copy()
+        self._prev_action[active] = a[active]
+        if resetting.any():
+            self._reset_rows(np.flatnonzero(resetting))
+
+        obs, info = self._observe(~failed)
+        rho, e_h, dv = self._true_errors
+        rewards = tracking_reward(
+            rho, e_h, a[:, 0], a[:, 1], pa[:, 0], pa[:, 1], self.task.weights, np, dv
+        )
+        rewards = np.where(ok, rewards, 0.0)
+        terminated = ok & (rho > self.task.max_error)
+        collision = getattr(self.plant, "last_collision", None)
+        if collision is not None and self._template.collision_terminates:
+            terminated |= ok & np.asarray(collision, dtype=bool)
+        terminated |= failed
+        done_path = np.array([self.task.finished(0.0, [mi]) for mi in self._mem])
+        truncated = active & ~terminated & ((self._k >= cfg.max_steps) | done_path)
+        obs[failed] = self._last_obs[failed]
+        info["numerical_failure"] = failed
+        self._last_obs = obs
+        self._autoreset = terminated | truncated
+        return obs.copy(), rewards.astype(np.float64), terminated, truncated, info
+
+    def _observe(self, update: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
+        cfg, robot, s = self.config, self._template.true_robot, self._state
+        t = self._k * cfg.dt
+        pm = self.plant.observe(s, robot)
+        meas = (
+            pm["velocity"][:, 0],
+            pm["velocity"][:, 1],
+            pm["wheel_speeds"][:, 0],
+            pm["wheel_speeds"][:, 1],
+            pm["slip"][:, 0],
+            pm["slip"][:, 1],
+            pm["slip"][:, 2],
+        )
+        pose = (s[:, 0], s[:, 1], s[:, 2])
+        noisy = cfg.noise_wheel > 0 or any(cfg.noise_pose)
+        mem_before = self._mem.copy()
+        if noisy:
+            from .dynamics.rigid import body_velocity
+
+            draws = np.array([r.normal(size=5) for r in self._rngs])
+            pose_m = tuple(pose[j] + draws[:, j] * cfg.noise_pose[j] for j in range(3))
+            om_r = meas[2] + draws[:, 3] * cfg.noise_wheel
+            om_l = meas[3] + draws[:, 4] * cfg.noise_wheel
+            v_m, w_m = body_velocity(om_r, om_l, robot)
+            meas_m = (v_m, w_m, om_r, om_l, *meas[4:])
+        else:
+            pose_m, meas_m = pose, meas
+        out, mvec = observe_components(
+            self.task,
+            t,
+            pose_m,  # type: ignore[arg-type]
+            meas_m,
+            (s[:, 3], s[:, 4]),
+            (self._torque[:, 0], self._torque[:, 1]),
+            self._mem,
+            np,
+        )
+        if noisy:
+            true_out = self.task.evaluate(t, *pose, meas[0], meas[1], mem_before.copy(), np)
+            errs = (true_out.reward_rho, true_out.head_err, true_out.dv)
+        else:
+            errs = (out.reward_rho, out.head_err, out.dv)
+        n = self.num_envs
+        self._true_errors = tuple(np.broadcast_to(np.asarray(e, float), (n,)) for e in errs)
+        if cfg.observation == "task":
+            cols = [*out.obs, self._prev_action[:, 0], self._prev_action[:, 1]]
+        else:
+            cols = mvec
+        obs = np.stack([np.broadcast_to(np.asarray(c, float), (n,)) for c in cols], axis=1)
+        obs = obs.astype(np.float32)
+        mv = np.stack([np.broadcast_to(np.asarray(c, float), (n,)) for c in mvec], axis=1)
+        info: dict[str, Any] = {
+            "measurement": {
+                "time": mv[:, 0],
+                "pose": mv[:, 1:4],
+                "velocity": mv[:, 4:6],
+                "wheel_speeds": mv[:, 6:8],
+                "wheel_angles": mv[:, 8:10],
+                "torque": mv[:, 10:12],
+                "reference": {
+                    "pose": mv[:, 12:15],
+                    "velocity": mv[:, 15:17],
+                    "acceleration": mv[:, 17:19],
+                    "omega_ddot": mv[:, 19],
+                },
+                "slip": mv[:, 20:23],
+                **{k: mv[:, 23 + j] for j, k in enumerate(self.task.measurement_extras)},
+            },
+            "position_error": self._true_errors[0].copy(),
+            "heading_error": self._true_errors[1].copy(),
+        }
+        collision = getattr(self.plant, "last_collision", None)
+        if collision is not None:
+            info["collision"] = np.asarray(collision, dtype=bool).copy()
+        return obs, info
+
+    # -- the looped fallback (randomize=) -------------------------------------------------
+    def _step_looped(
+        self, a: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        n = self.num_envs
+        obs = np.zeros((n, *self.single_observation_space.shape), dtype=np.float32)
+        rew = np.zeros(n)
+        term = np.zeros(n, dtype=bool)
+        trunc = np.zeros(n, dtype=bool)
+        infos: list[dict[str, Any]] = []
+        for i, env in enumerate(self._envs):
+            if self._autoreset[i]:
+                o, inf = env.reset()
+            else:
+                o, r, te, tr, inf = env.step(a[i])
+                rew[i], term[i], trunc[i] = r, te, tr
+            obs[i] = o
+            infos.append(inf)
+        self._autoreset = term | trunc
+        return obs, rew, term, trunc, self._stack_infos(infos)
+
+    @staticmethod
+    def _stack_infos(infos: list[dict[str, Any]]) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key in ("position_error", "heading_error"):
+            out[key] = np.array([i.get(key, math.nan) for i in infos], dtype=float)
+        out["numerical_failure"] = np.array(
+            [bool(i.get("numerical_failure", False)) for i in infos]
+        )
+        meas = [i["measurement"] for i in infos if "measurement" in i]
+        if len(meas) == len(infos):
+            out["measurement"] = {
+                k: np.array([mi[k] for mi in meas]) for k in meas[0] if k != "reference"
+            }
+            out["measurement"]["reference"] = {
+                k: np.array([mi["reference"][k] for mi in meas]) for k in meas[0]["reference"]
+            }
+        return out
+
+    def close_extras(self, **kwargs: Any) -> None:
+        for e in self._envs:
+            e.close()
