@@ -1,0 +1,11 @@
+"""The classical controllers of the four source papers, as SB3-compatible policies.
+
+Importing this package imports every controller module, which registers itself in
+:data:`baselines.base.BASELINES` through :func:`~baselines.base.register_baseline`.
+"""
+
+from .base import BASELINES, Baseline, NotApplicableError, make_baseline, register_baseline
+
+# controller modules register themselves on import (one line each, below)
+
+__all__ = ["BASELINES", "Baseline", "NotApplicableError", "make_baseline", "register_baseline"]

@@ -412,7 +412,9 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
 
     **info**: ``measurement`` (``time, pose, velocity, wheel_speeds, wheel_angles, torque``
     [applied, N m], ``reference`` {``pose, velocity, acceleration, omega_ddot``}, ``slip``),
-    ``position_error`` and ``heading_error`` (true state, for metrics), ``numerical_failure``,
+    ``measurement_vector`` (the "measurement" observation, named by ``measurement_names``, in
+    either mode: residual agents run a baseline on it), ``position_error`` and ``heading_error``
+    (true state, for metrics), ``numerical_failure``,
     and ``collision`` (pymunk plant).
 
     **Episode**: truncated at ``duration`` (``dt`` × steps); terminated when the robot loses the
@@ -519,6 +521,10 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
 
         names = self._observation_names(self.task)
         self.observation_names: tuple[str, ...] = names
+        #: the fields of ``info["measurement_vector"]`` (the "measurement" observation)
+        self.measurement_names: tuple[str, ...] = (
+            *MEASUREMENT_NAMES, *self.task.measurement_extras
+        )
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(len(names),), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._episode: Episode | None = None
@@ -663,12 +669,14 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         else:
             self._true_errors = (float(out.reward_rho), float(out.head_err), float(out.dv))
         self._last_out = out
+        mobs = np.array(mvec, dtype=np.float32)
         if cfg.observation == "task":
             obs = np.array([*out.obs, *self._prev_action], dtype=np.float32)
         else:
-            obs = np.array(mvec, dtype=np.float32)
+            obs = mobs
         info: dict[str, Any] = {
             "measurement": build_measurement_info(mvec, self.task.measurement_extras),
+            "measurement_vector": mobs,
             "position_error": self._true_errors[0],
             "heading_error": self._true_errors[1],
             "numerical_failure": False,

@@ -51,6 +51,7 @@ class NonholonomicVectorEnv(VectorEnv):
         self.task = t.task
         self.plant = t.plant
         self.observation_names = t.observation_names
+        self.measurement_names = t.measurement_names
         self.single_observation_space: spaces.Box = t.observation_space
         self.single_action_space: spaces.Box = t.action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -61,6 +62,18 @@ class NonholonomicVectorEnv(VectorEnv):
             self._envs = [NonholonomicEnv(task, **kwargs) for _ in range(self.num_envs)]
         self._rngs: list[np.random.Generator] = []
         self._started = False
+
+    @property
+    def observation_mode(self) -> str:
+        return self.config.observation
+
+    @property
+    def nominal_robot(self) -> Any:
+        return self._template.nominal_robot
+
+    @property
+    def true_robot(self) -> Any:
+        return self._template.true_robot
 
     # -- reset ------------------------------------------------------------------------
     def reset(
@@ -247,6 +260,7 @@ class NonholonomicVectorEnv(VectorEnv):
                 "slip": mv[:, 20:23],
                 **{k: mv[:, 23 + j] for j, k in enumerate(self.task.measurement_extras)},
             },
+            "measurement_vector": mv.astype(np.float32),
             "position_error": self._true_errors[0].copy(),
             "heading_error": self._true_errors[1].copy(),
         }
