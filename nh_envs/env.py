@@ -201,6 +201,7 @@ def new_episode(
     rng: np.random.Generator,
     options: Mapping[str, Any] | None,
     nominal: RobotParams | None = None,
+    draw: Any = None,
 ) -> Episode:
     """Draw one episode from the env's seeded generator (the single and the vector env share it).
 
@@ -208,6 +209,10 @@ def new_episode(
     Without them the start is ``cfg.initial_pose`` if given, else the reference's start plus a
     seeded uniform offset (``init_position``, ``init_heading``); parking starts uniformly in a
     2 m box around the target with any heading.
+
+    ``draw`` (a :class:`~nh_envs.randomization.EpisodeDraw`, from ``randomize=``) scales the true
+    robot, sets its friction, replaces the disturbance and the start-offset widths; the nominal
+    robot stays ``nominal``.
     """
     options = dict(options or {})
     unknown = sorted(set(options) - {"pose", "velocity"})
@@ -215,6 +220,20 @@ def new_episode(
         raise ValueError(f"reset options got unknown key(s) {unknown}; valid: pose, velocity")
     nominal = cfg.robot if nominal is None else nominal
     robot = cfg.true_robot(nominal)
+    init_position, init_heading, dist_spec = cfg.init_position, cfg.init_heading, cfg.disturbance
+    if draw is not None:
+        if draw.factors:
+            robot = robot.scaled(**dict(draw.factors))
+        fr = {k: v for k, v in zip(("viscous_friction", "coulomb_friction"), draw.friction)
+              if v is not None}
+        if fr:
+            robot = robot.replace(**fr)
+        if draw.init_position is not None:
+            init_position = draw.init_position
+        if draw.init_heading is not None:
+            init_heading = draw.init_heading
+        if draw.disturbance is not None:
+            dist_spec = draw.disturbance
     # draw everything in a fixed order, whether or not options override it (determinism)
     if isinstance(task, ParkingTask):
         tx, ty, _ = task.start_pose()
@@ -227,11 +246,11 @@ def new_episode(
         x0, y0, th0 = task.start_pose()
         off = rng.uniform(-1.0, 1.0, size=3)
         drawn = (
-            x0 + cfg.init_position * float(off[0]),
-            y0 + cfg.init_position * float(off[1]),
-            th0 + cfg.init_heading * float(off[2]),
+            x0 + init_position * float(off[0]),
+            y0 + init_position * float(off[1]),
+            th0 + init_heading * float(off[2]),
         )
-    dist = cfg.disturbance.draw(rng) if cfg.disturbance.kind != "none" else None
+    dist = dist_spec.draw(rng) if dist_spec.kind != "none" else None
     if "pose" in options:
         pose = _triple("options['pose']", options["pose"])
     elif cfg.initial_pose is not None:
@@ -507,15 +526,21 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             task, reference, dict(reference_kwargs), target, path_speed, self.config.duration,
             max_error,
         )
+        self._plant_key: tuple[str, tuple[tuple[str, Any], ...]] = (
+            self.config.plant, self.config.plant_options
+        )
         self.plant: Plant = self._make_plant()
         self.collision_terminates = (
             task == "parking" if collision_terminates is None else bool(collision_terminates)
         )
-        self.randomizer = None
+        self.randomizer: Any = None  # a nh_envs.randomization.Randomizer when randomize= is set
+        self.randomize: dict[str, Any] | None = None
         if randomize is not None:
             from .randomization import Randomizer
 
             self.randomizer = Randomizer.from_kwarg(randomize, self.config)
+            #: the JSON form of ``randomize=`` (cards record it)
+            self.randomize = self.randomizer.to_dict()
         self.nominal_robot: RobotParams = self.config.robot
         self.true_robot: RobotParams = self.config.true_robot()
 
@@ -534,11 +559,12 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
     # -- construction helpers --------------------------------------------------------
     def _make_plant(self) -> Plant:
         cfg = self.config
-        opts = dict(cfg.plant_options)
+        name, options = self._plant_key
+        opts = dict(options)
         if cfg.n_substeps is not None:
             opts["n_substeps"] = cfg.n_substeps
         try:
-            return make_plant(cfg.plant, **opts)
+            return make_plant(name, **opts)
         except TypeError as exc:
             raise TypeError(f"{exc} (set by the env kwargs epsilon/grip/obstacles/arena)") from None
 
@@ -570,11 +596,20 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         rng = self.np_random
-        task, nominal = self.task, self.config.robot
+        task, draw = self.task, None
         if self.randomizer is not None:
-            task, nominal = self.randomizer.sample(rng, self)
-            self.task = task
-        ep = new_episode(self.config, task, rng, options, nominal)
+            draw = self.randomizer.sample(rng, self)
+            task = self.task = draw.task
+            cfg = self.config
+            if draw.plant is None or draw.plant == cfg.plant:  # the env's options, then the draw's
+                key = (cfg.plant, tuple(sorted({**dict(cfg.plant_options),
+                                                **dict(draw.plant_options)}.items())))
+            else:
+                key = (draw.plant, tuple(sorted(draw.plant_options)))
+            if key != self._plant_key:  # rebuild only on a change (plants are cheap to build)
+                self._plant_key = key
+                self.plant = self._make_plant()
+        ep = new_episode(self.config, task, rng, options, None, draw)
         self._episode = ep
         self.nominal_robot, self.true_robot = ep.nominal, ep.robot
         self._dist = ep.disturbance

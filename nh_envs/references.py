@@ -697,8 +697,11 @@ class Sine(CurveReference):
 
     def __post_init__(self) -> None:
         o = "Sine"
-        _set(self, "amplitude", _real(o, "amplitude", self.amplitude, "must be >= 0",
-                                      lambda v: v >= 0))
+        _set(
+            self,
+            "amplitude",
+            _real(o, "amplitude", self.amplitude, "must be >= 0", lambda v: v >= 0),
+        )
         _set(self, "wavelength", _positive(o, "wavelength", self.wavelength))
         _set(self, "speed", _positive(o, "speed", self.speed))
         _set(self, "start", _pair(o, "start", self.start))
@@ -882,8 +885,9 @@ class RandomSpline(CurveReference):
         d1 = _poly_eval(coef[:, None], fs[None, :].repeat(n, 0), 1)
         sp = np.hypot(d1[..., 0], d1[..., 1])
         h = 1.0 / (2 * k)
-        seg_len = h / 3.0 * (sp[:, 0] + sp[:, -1] + 4 * sp[:, 1:-1:2].sum(1)
-                             + 2 * sp[:, 2:-1:2].sum(1))
+        seg_len = (
+            h / 3.0 * (sp[:, 0] + sp[:, -1] + 4 * sp[:, 1:-1:2].sum(1) + 2 * sp[:, 2:-1:2].sum(1))
+        )
         length = float(seg_len.sum())
         T = length / self.speed
         rate = n / T
@@ -899,9 +903,7 @@ class RandomSpline(CurveReference):
                 a = coef[seg, :, c]
                 for order in range(5):
                     scale = rate**order
-                    row.extend(
-                        math.perm(j, order) * a[j] * scale for j in range(order, 6)
-                    )
+                    row.extend(math.perm(j, order) * a[j] * scale for j in range(order, 6))
             rows.append(tuple(float(v) for v in row))
         _set(self, "_rows", rows)
         _set(self, "_rows_arr", np.array(rows))
@@ -951,7 +953,7 @@ class RandomSpline(CurveReference):
         laps, seg, f = self._segment(t, m)
         r = self._rows[seg] if m is math else self._rows_arr[seg].T
         (a0, a1, a2, a3, a4, a5, b0, b1, b2, b3, b4, c0, c1, c2, c3, d0, d1, d2, e0, e1,
-         p0, p1, p2, p3, p4, p5, q0, q1, q2, q3, q4, r0, r1, r2, r3, s0, s1, s2, u0, u1) = r
+         p0, p1, p2, p3, p4, p5, q0, q1, q2, q3, q4, r0, r1, r2, r3, s0, s1, s2, u0, u1) = r  # fmt: skip
         return (
             a0 + f * (a1 + f * (a2 + f * (a3 + f * (a4 + f * a5)))),
             p0 + f * (p1 + f * (p2 + f * (p3 + f * (p4 + f * p5)))),
@@ -1147,8 +1149,22 @@ class Path:
     extended beyond its ends along the underlying curve (``s`` there is approximate).
     """
 
-    __slots__ = ("reference", "closed", "length", "_t0", "_t1", "_s", "_t", "_dt",
-                 "_s_arr", "_t_arr", "_dt_arr", "_x_arr", "_y_arr", "_flip")
+    __slots__ = (
+        "reference",
+        "closed",
+        "length",
+        "_t0",
+        "_t1",
+        "_s",
+        "_t",
+        "_dt",
+        "_s_arr",
+        "_t_arr",
+        "_dt_arr",
+        "_x_arr",
+        "_y_arr",
+        "_flip",
+    )
 
     def __init__(
         self, reference: Reference, t_end: float | None = None, samples: int = 4000
@@ -1160,8 +1176,10 @@ class Path:
         self.reference = reference
         period = reference.period
         self.closed = period is not None and t_end is None
-        t1 = float(period) if self.closed else _positive(
-            "Path", "t_end", _DEFAULT_HORIZON if t_end is None else t_end
+        t1 = (
+            float(period)
+            if period is not None and self.closed
+            else _positive("Path", "t_end", _DEFAULT_HORIZON if t_end is None else t_end)
         )
         t = np.linspace(0.0, t1, samples + 1)
         tm = 0.5 * (t[:-1] + t[1:])

@@ -25,9 +25,17 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .env import Episode, NonholonomicEnv, new_episode, observe_components
-from .tasks import tracking_reward
+from .tasks import PathFollowingTask, tracking_reward
 
 __all__ = ["NonholonomicVectorEnv"]
+
+
+def _columns(cols: list[Any], n: int) -> np.ndarray:
+    """``(n, len(cols))`` float array from columns that are ``(n,)`` arrays or scalars."""
+    out = np.empty((n, len(cols)))
+    for j, c in enumerate(cols):
+        out[:, j] = c
+    return out
 
 
 class NonholonomicVectorEnv(VectorEnv):
@@ -151,7 +159,7 @@ class NonholonomicVectorEnv(VectorEnv):
         else:
             applied = a
         torque = applied * robot.torque_limit
-        if any(ep.disturbance is not None for ep in self._episodes):
+        if cfg.disturbance.kind != "none":
             t_now = self._k * cfg.dt
             dist = np.array(
                 [
@@ -184,8 +192,10 @@ class NonholonomicVectorEnv(VectorEnv):
         if collision is not None and self._template.collision_terminates:
             terminated |= ok & np.asarray(collision, dtype=bool)
         terminated |= failed
-        done_path = np.array([self.task.finished(0.0, [mi]) for mi in self._mem])
-        truncated = active & ~terminated & ((self._k >= cfg.max_steps) | done_path)
+        done = self._k >= cfg.max_steps
+        if isinstance(self.task, PathFollowingTask) and not self.task.path.closed:
+            done |= self._mem >= self.task.path.length - 1e-6  # Task.finished, batched
+        truncated = active & ~terminated & done
         obs[failed] = self._last_obs[failed]
         info["numerical_failure"] = failed
         self._last_obs = obs
@@ -235,14 +245,13 @@ class NonholonomicVectorEnv(VectorEnv):
         else:
             errs = (out.reward_rho, out.head_err, out.dv)
         n = self.num_envs
-        self._true_errors = tuple(np.broadcast_to(np.asarray(e, float), (n,)) for e in errs)
+        self._true_errors = tuple(_columns([e], n)[:, 0] for e in errs)
+        mv = _columns(mvec, n)
         if cfg.observation == "task":
-            cols = [*out.obs, self._prev_action[:, 0], self._prev_action[:, 1]]
+            obs = _columns([*out.obs, self._prev_action[:, 0], self._prev_action[:, 1]], n)
+            obs = obs.astype(np.float32)
         else:
-            cols = mvec
-        obs = np.stack([np.broadcast_to(np.asarray(c, float), (n,)) for c in cols], axis=1)
-        obs = obs.astype(np.float32)
-        mv = np.stack([np.broadcast_to(np.asarray(c, float), (n,)) for c in mvec], axis=1)
+            obs = mv.astype(np.float32)
         info: dict[str, Any] = {
             "measurement": {
                 "time": mv[:, 0],

@@ -70,8 +70,12 @@ def test_analytic_derivatives_match_finite_differences(key: str) -> None:
         assert vx == pytest.approx(s.v * math.cos(s.theta), abs=1e-6, rel=1e-6)
         assert vy == pytest.approx(s.v * math.sin(s.theta), abs=1e-6, rel=1e-6)
         assert (s.x, s.y) == pytest.approx(ref.position(t), abs=1e-12)
-        for name, der in (("theta", "omega"), ("v", "dv"), ("omega", "domega"),
-                          ("domega", "ddomega")):
+        for name, der in (
+            ("theta", "omega"),
+            ("v", "dv"),
+            ("omega", "domega"),
+            ("domega", "ddomega"),
+        ):
             fd = (getattr(sp, name) - getattr(sm, name)) / (2 * h)
             tol = 2e-5 if der == "ddomega" else 1e-6
             assert fd == pytest.approx(getattr(s, der), abs=tol, rel=1e-6), (key, t, der)
@@ -325,8 +329,15 @@ def test_feasibility() -> None:
 
 # ----------------------------------------------------------------------------- registry
 def test_make_reference_registry() -> None:
-    assert set(REFERENCES) == {"circle", "line", "lemniscate", "figure_eight", "sine",
-                               "random_spline", "vertical_line"}
+    assert set(REFERENCES) == {
+        "circle",
+        "line",
+        "lemniscate",
+        "figure_eight",
+        "sine",
+        "random_spline",
+        "vertical_line",
+    }
     for name, cls in REFERENCES.items():
         ref = make_reference(name)
         assert isinstance(ref, cls) and ref.name == name

@@ -122,16 +122,17 @@ def test_batched_equals_row_by_row_and_scalar(data):
     arr = np.array(data)
     s = rigid.initial_state(np.c_[arr[:, :2], np.zeros(len(arr))], arr[:, 2:4])
     tau = np.c_[arr[:, 0] * 10, arr[:, 1] * 10]
-    batched = rigid.step(s, tau, p, 0.02)
     plant = RigidPlant()
+    zero = np.zeros_like(tau)
+    batched = plant.step(s, tau, zero, p, 0.02)
     for i in range(len(arr)):
-        row = rigid.step(s[i : i + 1], tau[i : i + 1], p, 0.02)
+        row = plant.step(s[i : i + 1], tau[i : i + 1], zero[i : i + 1], p, 0.02)
         np.testing.assert_array_equal(row, batched[i : i + 1])
         sc = plant.step_scalar(tuple(s[i]), tuple(tau[i]), (0.0, 0.0), p, 0.02)
         np.testing.assert_allclose(sc, batched[i], rtol=1e-12, atol=1e-14)
     # batched parameters (one robot per row) give the same rows
     bp = stack_params([p] * len(arr))
-    np.testing.assert_allclose(rigid.step(s, tau, bp, 0.02), batched, rtol=1e-14)
+    np.testing.assert_allclose(plant.step(s, tau, zero, bp, 0.02), batched, rtol=1e-14)
 
 
 @settings(max_examples=20, deadline=None)
@@ -164,13 +165,13 @@ def open_loop_torque(k: int, dt: float, lim: float) -> tuple[float, float]:
 @pytest.mark.parametrize(
     "robot, coulomb, n_sub",
     [
-        # default substeps, viscous shaft friction: measured 2.5e-8 m (P3-DX), 5e-9 m (F-L)
-        ("pioneer_p3dx", 0.0, 2),
-        ("fierro_lewis", 0.0, 2),
-        # the tanh Coulomb term (Ω_s = 0.1 rad/s) bends sharply at each wheel reversal: RK4
-        # needs finer substeps there (8: measured 1.2e-7 m and 3.0e-7 m)
-        ("pioneer_p3dx", 0.05, 8),
-        ("fierro_lewis", 0.05, 8),
+        # the plant's default substeps (None): 1 with viscous shaft friction only (measured
+        # 4.0e-7 m P3-DX, 8.1e-8 m F-L); 8 with the tanh Coulomb term (Ω_s = 0.1 rad/s), which
+        # bends sharply at each wheel reversal (measured 1.2e-7 m and 3.0e-7 m)
+        ("pioneer_p3dx", 0.0, None),
+        ("fierro_lewis", 0.0, None),
+        ("pioneer_p3dx", 0.05, None),
+        ("fierro_lewis", 0.05, None),
     ],
 )
 def test_matches_radau(robot, coulomb, n_sub):

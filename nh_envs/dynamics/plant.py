@@ -34,16 +34,19 @@ class Plant(ABC):
     #: keyword options the plant accepts (beyond ``n_substeps``), with their defaults
     options: ClassVar[dict[str, Any]] = {}
 
-    def __init__(self, n_substeps: int = 2, **options: Any) -> None:
+    def __init__(self, n_substeps: int | None = None, **options: Any) -> None:
         unknown = sorted(set(options) - set(self.options))
         if unknown:
             raise TypeError(
                 f"plant {self.name!r} got unknown option(s) {unknown}; "
                 f"it accepts {sorted(self.options) + ['n_substeps']}"
             )
-        if not isinstance(n_substeps, (int, np.integer)) or n_substeps < 1:
-            raise ValueError(f"n_substeps must be an integer >= 1, got {n_substeps!r}")
-        self.n_substeps = int(n_substeps)
+        if n_substeps is not None and (
+            not isinstance(n_substeps, (int, np.integer)) or n_substeps < 1
+        ):
+            raise ValueError(f"n_substeps must be an integer >= 1 or None, got {n_substeps!r}")
+        #: substeps per control period; None lets the plant choose (:meth:`substeps`)
+        self.n_substeps: int | None = None if n_substeps is None else int(n_substeps)
         self.config = {**self.options, **options}
 
     # -- batched API --------------------------------------------------------------
@@ -82,11 +85,22 @@ class Plant(ABC):
 
 
 class RigidPlant(Plant):
-    """The rigid (ε = 0, no-slip) plant of :mod:`nh_envs.dynamics.rigid`, RK4 with substeps."""
+    """The rigid (ε = 0, no-slip) plant of :mod:`nh_envs.dynamics.rigid`, RK4 with substeps.
+
+    Substeps (``n_substeps=None``): one RK4 step per control period when the shaft friction
+    is smooth (viscous only: 4e-7 m against Radau over 10 s at dt = 0.02), and 8 when a
+    Coulomb term is present, whose ``tanh(Ω/Ω_s)`` bends sharply at each wheel reversal
+    (8 substeps: ≤ 3e-7 m; 2 substeps: 1e-4 m). ``tests/test_rigid.py`` measures both.
+    """
 
     name = "rigid"
     state_dim = rigid.STATE_DIM
     options: ClassVar[dict[str, Any]] = {}
+
+    def substeps(self, robot: Any) -> int:
+        if self.n_substeps is not None:
+            return self.n_substeps
+        return 8 if np.any(np.asarray(robot.coulomb_friction) > 0) else 1
 
     def initial_state(self, pose: np.ndarray, velocity: np.ndarray, robot: Any) -> np.ndarray:
         return rigid.initial_state(pose, velocity)
@@ -94,7 +108,7 @@ class RigidPlant(Plant):
     def step(
         self, state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, robot: Any, dt: float
     ) -> np.ndarray:
-        return rigid.step(state, torque, robot, dt, self.n_substeps, disturbance)
+        return rigid.step(state, torque, robot, dt, self.substeps(robot), disturbance)
 
     def observe(self, state: np.ndarray, robot: Any) -> dict[str, np.ndarray]:
         v, w = state[:, rigid.V], state[:, rigid.W]
@@ -112,8 +126,9 @@ class RigidPlant(Plant):
         lim = robot.torque_limit
         tr = min(max(torque[0], -lim), lim)
         tl = min(max(torque[1], -lim), lim)
+        n_sub = self.n_substeps or (8 if robot.coulomb_friction > 0 else 1)
         return rigid.step_components(
-            s, tr, tl, disturbance[0], disturbance[1], robot, dt, self.n_substeps, math
+            s, tr, tl, disturbance[0], disturbance[1], robot, dt, n_sub, math
         )
 
     def observe_scalar(self, s: tuple[float, ...], robot: Any) -> tuple[float, ...]:

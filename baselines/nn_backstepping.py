@@ -1,0 +1,184 @@
+"""Neural-network backstepping with online weight tuning (no model of the robot).
+
+Source
+    R. Fierro and F. L. Lewis, "Control of a nonholonomic mobile robot: backstepping kinematics
+    into dynamics", J. Robotic Systems 14(3), 1997 (seed 001), §4.1 and §4.3, eqs. 36-53;
+    the tuning law and the robustifying term are those of F. L. Lewis, A. Yesildirek, K. Liu,
+    "Multilayer neural-net robot controller with guaranteed tracking performance", IEEE TNN 7(2),
+    1996 (001's ref. 24). Restated in ``shared/spec/controllers.md`` §3.
+
+Glossary
+    ``ν = (v, ω)``                  measured body velocities
+    ``ν_c, ν̇_c``                    Kanayama's velocity command and its rate (001 eqs. 21-22)
+    ``e_c = ν_c − ν``               velocity tracking error (001 eq. 43)
+    ``x = [1, ν, ν_c, ν̇_c]``        network input (001 eq. 46) with the constant 1 of the
+                                    thresholds (eq. 37: thresholds are the first rows)
+    ``V̂ (7 × Nh), Ŵ (Nh+1 × 2)``    input and output weight estimates (first rows: thresholds)
+    ``σ̂ = [1, σ(V̂ᵀx)]``             hidden-layer output, sigmoid ``σ(z) = 1/(1 + e^−z)``
+    ``σ̂'``                          its Jacobian ``∂σ̂/∂(V̂ᵀx)``: a zero first row, then
+                                    ``diag(σ(1 − σ))``
+    ``f̂ = Ŵᵀ σ̂``                    the network's estimate of ``f(x) = M̄ ν̇_c + C(ν) ν_c + F(ν)``
+                                    (001 eq. 45)
+    ``Ẑ = diag(Ŵ, V̂)``, ``‖Ẑ‖_F``   all weights, Frobenius norm; ``Z_M`` a bound on the ideal ones
+    ``K4 = k4 I``                   velocity gain [N s/m, N m s/rad]: it multiplies ``e_c``
+                                    directly, without ``M̄`` (the network knows no mass)
+    ``F = f I, G = g I, κ``         learning rates [1/s] and the e-modification gain
+    ``K_z``                         robustifying gain
+    ``B̄``                           input matrix ``(1/r)[[1, 1], [b, −b]]``
+
+Law (per env; batched over envs with ``einsum``)::
+
+    τ̄ = Ŵᵀ σ(V̂ᵀ x) + K4 e_c − γ,   γ = −K_z (‖Ẑ‖_F + Z_M) e_c          (001 eqs. 50, 52)
+    τ  = B̄⁻¹ τ̄                                                         (001 eq. 12, τ̄ = B̄ τ)
+    dŴ/dt = F σ̂ e_cᵀ − F σ̂' V̂ᵀ x e_cᵀ − κ F ‖e_c‖ Ŵ                     (001 eq. 53a)
+    dV̂/dt = G x (σ̂'ᵀ Ŵ e_c)ᵀ − κ G ‖e_c‖ V̂                             (001 eq. 53b)
+
+The weights are integrated by explicit Euler at the control period, after the torque of the
+step is computed from the current weights. ``Ŵ(0) = 0`` (no off-line learning); ``V̂(0)`` is
+drawn ``N(0, σ_V²)`` from the baseline's ``seed`` (with ``V̂(0) = 0`` too, every hidden unit
+would stay identical forever: controllers.md §3). Each env of a batch has its own weights; an
+episode start redraws that env's weights from the same seed (same start, same run).
+
+Model knowledge: **none** except ``B̄`` (the nominal wheel radius ``r`` and half track ``b``,
+needed to turn the generalised force ``τ̄`` into wheel torques). Mass, inertia, centre-of-mass
+offset and friction are learned online; the disturbance is fought by ``K4`` and ``γ``.
+
+Gains: 001 §5.2 gives ``k = (10, 5, 4)``, ``K4 = diag(25, 25)``, ``Nh = 10``, sigmoid,
+``F = G = diag(10, 10)``, ``κ = 0.1``. ``K_z`` and ``Z_M`` are not given (*chosen*):
+``Z_M = 20`` (the friction force the network must learn on the Fierro-Lewis line is ≈ 12 N
+through output weights of that order, so ideal weights of norm ≈ 20) and ``K_z = 1.25``, which
+makes the robustifying gain ``K_z (‖Ẑ‖_F + Z_M)`` start at ≈ 28 (controllers.md: a plain
+``K_z = 25`` gives the paper's ordering with margin) and grow only as the weights grow.
+``σ_V = 0.3`` (controllers.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .backstepping import command_and_rate
+from .base import Baseline, register_baseline
+from .kanayama import check_positive_gains, read_measurement
+
+__all__ = [
+    "NNGains",
+    "N_INPUTS",
+    "network_inputs",
+    "initial_weights",
+    "nn_forward",
+    "nn_weight_rates",
+    "nn_control",
+    "generalized_to_wheel",
+    "NNBackstepping",
+]
+
+#: network inputs: the threshold's constant 1 and x = [ν, ν_c, ν̇_c] (001 eq. 46)
+N_INPUTS = 7
+
+
+@dataclass(frozen=True, slots=True)
+class NNGains:
+    """001 §5.2 values; ``kz``, ``z_m`` and ``v_init_std`` chosen (module docstring)."""
+
+    k1: float = 10.0  # [1/s]
+    k2: float = 5.0  # [1/m^2]
+    k3: float = 4.0  # [1/m]
+    k4: float = 25.0  # K4 = k4 I, velocity gain on e_c [N s/m and N m s/rad]
+    n_hidden: int = 10  # Nh, hidden sigmoid units
+    f_rate: float = 10.0  # F = f I, learning rate of Ŵ [1/s]
+    g_rate: float = 10.0  # G = g I, learning rate of V̂ [1/s]
+    kappa: float = 0.1  # κ, e-modification gain [s/m]
+    kz: float = 1.25  # K_z, robustifying gain (chosen)
+    z_m: float = 20.0  # Z_M, bound on the ideal weights ‖Z‖_F (chosen)
+    v_init_std: float = 0.3  # σ_V of V̂(0) ~ N(0, σ_V²) (controllers.md)
+
+    def __post_init__(self) -> None:
+        check_positive_gains(self)
+        if not isinstance(self.n_hidden, int) or isinstance(self.n_hidden, bool):
+            raise ValueError(f"NNGains.n_hidden must be an integer >= 1, got {self.n_hidden!r}")
+
+
+def network_inputs(v: Any, w: Any, vc: Any, wc: Any, dvc: Any, dwc: Any) -> np.ndarray:
+    """``x = [1, v, ω, v_c, ω_c, v̇_c, ω̇_c]`` rows ``(n, 7)`` (001 eq. 46 plus the threshold 1)."""
+    return np.stack([np.ones_like(v), v, w, vc, wc, dvc, dwc], axis=-1)
+
+
+def initial_weights(
+    n: int, g: NNGains, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """``Ŵ(0) = 0`` ``(n, Nh+1, 2)`` and ``V̂(0) ~ N(0, σ_V²)`` ``(n, 7, Nh)``."""
+    w0 = np.zeros((n, g.n_hidden + 1, 2))
+    v0 = rng.normal(0.0, g.v_init_std, size=(n, N_INPUTS, g.n_hidden))
+    return w0, v0
+
+
+def nn_forward(x: np.ndarray, wh: np.ndarray, vh: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``f̂ = Ŵᵀ σ̂`` ``(n, 2)`` and the hidden sigmoid ``σ(V̂ᵀx)`` ``(n, Nh)`` (001 eqs. 37, 39)."""
+    s = 0.5 + 0.5 * np.tanh(0.5 * np.einsum("ni,nij->nj", x, vh))  # σ(z), overflow-free
+    f_hat = wh[:, 0, :] + np.einsum("nk,nkj->nj", s, wh[:, 1:, :])
+    return f_hat, s
+
+
+def nn_weight_rates(
+    x: np.ndarray, s: np.ndarray, ec: np.ndarray, wh: np.ndarray, vh: np.ndarray, g: NNGains
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(dŴ/dt, dV̂/dt)`` of 001 eqs. 53a-b, batched.
+
+    With ``σ̂ = [1, s]`` and ``σ̂' = [0; diag(s(1−s))]``: ``σ̂' V̂ᵀx = [0, s(1−s) ⊙ V̂ᵀx]`` and
+    ``σ̂'ᵀ Ŵ e_c = s(1−s) ⊙ (Ŵ[1:] e_c)``.
+    """
+    ds = s * (1.0 - s)
+    z = np.einsum("ni,nij->nj", x, vh)
+    norm_ec = np.sqrt(np.sum(ec * ec, axis=-1))[:, None, None]
+    hidden = np.concatenate([np.ones((s.shape[0], 1)), s - ds * z], axis=-1)  # σ̂ − σ̂'V̂ᵀx
+    dw = g.f_rate * (hidden[:, :, None] * ec[:, None, :] - g.kappa * norm_ec * wh)
+    back = ds * np.einsum("nkj,nj->nk", wh[:, 1:, :], ec)  # σ̂'ᵀ Ŵ e_c
+    dv = g.g_rate * (x[:, :, None] * back[:, None, :] - g.kappa * norm_ec * vh)
+    return dw, dv
+
+
+def nn_control(
+    x: np.ndarray, ec: np.ndarray, wh: np.ndarray, vh: np.ndarray, g: NNGains, dt: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One control step: ``τ̄`` ``(n, 2)`` (001 eqs. 50, 52) and the Euler-updated weights."""
+    f_hat, s = nn_forward(x, wh, vh)
+    z_norm = np.sqrt(np.sum(wh * wh, axis=(1, 2)) + np.sum(vh * vh, axis=(1, 2)))  # ‖Ẑ‖_F
+    gamma = -g.kz * (z_norm + g.z_m)[:, None] * ec
+    tau_bar = f_hat + g.k4 * ec - gamma
+    dw, dv = nn_weight_rates(x, s, ec, wh, vh, g)
+    return tau_bar, wh + dt * dw, vh + dt * dv
+
+
+def generalized_to_wheel(f_v: Any, f_w: Any, r: Any, b: Any) -> tuple[Any, Any]:
+    """τ = B̄⁻¹ τ̄, ``B̄⁻¹ = (r/2)[[1, 1/b], [1, −1/b]]`` (001 eq. 12): the only model the NN uses."""
+    return 0.5 * r * (f_v + f_w / b), 0.5 * r * (f_v - f_w / b)
+
+
+@register_baseline("nn_backstepping")
+class NNBackstepping(Baseline):
+    """001 §4.3 NN backstepping: online-learned ``f̂`` + ``K4 e_c`` + robustifying term.
+
+    Internal state per env: ``W`` ``(n, Nh+1, 2)`` and ``V`` ``(n, 7, Nh)``.
+    """
+
+    tasks = ("tracking",)
+    Gains = NNGains
+
+    def initial_state(self, n: int) -> dict[str, np.ndarray]:
+        wh, vh = initial_weights(n, self.gains, np.random.default_rng(self.seed))
+        return {"W": wh, "V": vh}
+
+    def act(self, obs: np.ndarray, st: dict[str, np.ndarray]) -> np.ndarray:
+        z = read_measurement(self, obs)
+        vc, wc, dvc, dwc = command_and_rate(z, self.gains)
+        x = network_inputs(z.v, z.w, vc, wc, dvc, dwc)
+        ec = np.stack([vc - z.v, wc - z.w], axis=-1)
+        tau_bar, st["W"], st["V"] = nn_control(x, ec, st["W"], st["V"], self.gains, self.dt)
+        p = self.nominal
+        tau_r, tau_l = generalized_to_wheel(
+            tau_bar[:, 0], tau_bar[:, 1], p.wheel_radius, p.half_track
+        )
+        return np.stack([tau_r, tau_l], axis=-1)

@@ -1,0 +1,335 @@
+"""Domain randomization: the env's ``randomize={...}`` kwarg.
+
+``gym.make("nh_envs/Tracking-v0", randomize={...})`` draws, at every ``reset``, one episode from
+stated ranges, on the env's seeded generator (``env.np_random``) in a fixed order, so the same
+seed gives the same episodes. Every key is optional; a key that is absent keeps the env's own
+setting. The kwarg is flat JSON (lists for ranges), so configs and cards can store it.
+
+Keys (a range is ``[lo, hi]``, drawn uniformly unless stated otherwise)
+
+    reference        list of families drawn uniformly per episode: ``random_spline``,
+                     ``circle``, ``lemniscate``, ``figure_eight``, ``sine``, ``line``
+                     (tracking only)
+    speed            mean reference speed [m/s] (every family; the lemniscates' period is set
+                     so that their mean speed is the drawn one)
+    radius           circle radius [m]; the sense of rotation is drawn too (ccw or cw)
+    scale            lemniscate / figure-eight half-width [m]
+    extent           random-spline extent [m]
+    spline_seed      ``[lo, hi)`` integer seeds of the random splines (default
+                     ``[10000, 2**31 - 1)``: evaluation scenarios use seeds below
+                     :data:`HELD_OUT_SPLINE_SEEDS`, so training never sees them)
+    amplitude        sine amplitude [m]
+    init_position    half-width of the uniform start offset in x, y [m] (drawn per episode
+                     from this range, then the offset from it)
+    init_heading     half-width of the uniform start offset in θ [rad] (likewise)
+    mass, inertia, wheel_radius, half_track
+                     factors on the *true* robot (the plant's), e.g. ``mass: [1, 1.5]`` for a
+                     payload up to +50 %; the nominal robot that controllers believe stays the
+                     env's ``robot``
+    payload          one factor applied to mass *and* inertia together (a carried load);
+                     multiplies ``mass`` / ``inertia`` if those are given too
+    viscous_friction true per-wheel shaft friction c_v [N m s]
+    coulomb_friction true per-wheel Coulomb friction c_c [N m]
+    plant            list of plant names drawn uniformly (e.g. ``["rigid", "flexible"]``)
+    epsilon          ε of the flexible plant, drawn **log-uniformly** (``lo > 0``)
+    grip             grip factor of the flexible plant (0 < lo <= hi <= 1)
+    disturbance      ``[lo, hi]`` scale of the disturbance level: every episode draws a
+                     factor ``k`` and a band-limited noise disturbance (``kind="noise"``)
+                     with amplitudes ``k · disturbance_amplitude``
+    disturbance_amplitude
+                     the ``(d_v [N], d_ω [N m])`` amplitude at ``k = 1`` (default (5, 0.5))
+
+The draw order is fixed (the order of the keys above); absent keys draw nothing. An episode
+with ``reference`` drawn builds a new reference (and task); the other keys change the plant's
+truth, the plant options (the plant is rebuilt only when they change), the disturbance and the
+start offset. Unknown keys raise ``TypeError``; invalid ranges ``ValueError`` naming the key.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .dynamics.disturbance import DisturbanceSpec
+from .references import REFERENCES, FigureEight, Lemniscate, make_reference
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .env import EnvConfig
+    from .tasks import Task
+
+__all__ = ["Randomization", "Randomizer", "EpisodeDraw", "HELD_OUT_SPLINE_SEEDS", "FAMILIES"]
+
+#: random-spline seeds below this are reserved for evaluation scenarios
+HELD_OUT_SPLINE_SEEDS = 10_000
+#: reference families the randomizer can draw
+FAMILIES = ("random_spline", "circle", "lemniscate", "figure_eight", "sine", "line")
+_FACTOR_KEYS = ("mass", "inertia", "wheel_radius", "half_track")
+Range = tuple[float, float]
+
+
+def _range(key: str, value: Any, *, positive: bool = False, nonneg: bool = False) -> Range:
+    arr = np.asarray(value, dtype=float).reshape(-1)
+    if arr.size == 1:
+        arr = np.repeat(arr, 2)
+    if arr.size != 2 or not np.all(np.isfinite(arr)):
+        raise ValueError(f"randomize[{key!r}] must be [lo, hi] (two finite numbers), got {value!r}")
+    lo, hi = float(arr[0]), float(arr[1])
+    if lo > hi:
+        raise ValueError(f"randomize[{key!r}] must have lo <= hi, got {value!r}")
+    if positive and lo <= 0:
+        raise ValueError(f"randomize[{key!r}] must be > 0, got {value!r}")
+    if nonneg and lo < 0:
+        raise ValueError(f"randomize[{key!r}] must be >= 0, got {value!r}")
+    return lo, hi
+
+
+@dataclass(frozen=True, slots=True)
+class Randomization:
+    """The validated ranges of ``randomize=`` (module docstring); ``None``: not randomized."""
+
+    reference: tuple[str, ...] | None = None  # families drawn uniformly
+    speed: Range | None = None  # mean reference speed [m/s]
+    radius: Range | None = None  # circle radius [m]
+    scale: Range | None = None  # lemniscate / figure-eight half-width [m]
+    extent: Range | None = None  # random-spline extent [m]
+    spline_seed: tuple[int, int] = (HELD_OUT_SPLINE_SEEDS, 2**31 - 1)  # [lo, hi) spline seeds
+    amplitude: Range | None = None  # sine amplitude [m]
+    init_position: Range | None = None  # start-offset half-width in x, y [m]
+    init_heading: Range | None = None  # start-offset half-width in θ [rad]
+    mass: Range | None = None  # factor on the true mass [-]
+    inertia: Range | None = None  # factor on the true yaw inertia [-]
+    wheel_radius: Range | None = None  # factor on the true wheel radius [-]
+    half_track: Range | None = None  # factor on the true half track [-]
+    payload: Range | None = None  # one factor on true mass and inertia [-]
+    viscous_friction: Range | None = None  # true c_v [N m s]
+    coulomb_friction: Range | None = None  # true c_c [N m]
+    plant: tuple[str, ...] | None = None  # plant names drawn uniformly
+    epsilon: Range | None = None  # flexible-plant ε, log-uniform [-]
+    grip: Range | None = None  # flexible-plant grip factor [-]
+    disturbance: Range | None = None  # disturbance level factor k [-]
+    disturbance_amplitude: Range = (5.0, 0.5)  # (d_v [N], d_ω [N m]) at k = 1
+
+    def __post_init__(self) -> None:
+        s = object.__setattr__
+        if self.reference is not None:
+            refs = (self.reference,) if isinstance(self.reference, str) else self.reference
+            refs = tuple(str(r) for r in refs)
+            bad = sorted(set(refs) - set(FAMILIES))
+            if not refs or bad:
+                raise ValueError(
+                    f"randomize['reference'] must be a non-empty list of {list(FAMILIES)}, "
+                    f"got {self.reference!r}"
+                )
+            s(self, "reference", refs)
+        for key in ("speed", "radius", "scale", "extent", "mass", "inertia", "wheel_radius",
+                    "half_track", "payload", "epsilon"):
+            if getattr(self, key) is not None:
+                s(self, key, _range(key, getattr(self, key), positive=True))
+        for key in ("amplitude", "init_position", "init_heading", "viscous_friction",
+                    "coulomb_friction", "disturbance"):
+            if getattr(self, key) is not None:
+                s(self, key, _range(key, getattr(self, key), nonneg=True))
+        if self.grip is not None:
+            g = _range("grip", self.grip, positive=True)
+            if g[1] > 1.0:
+                raise ValueError(f"randomize['grip'] must lie in (0, 1], got {self.grip!r}")
+            s(self, "grip", g)
+        amp = np.asarray(self.disturbance_amplitude, dtype=float).reshape(-1)
+        if amp.size != 2 or not np.all(np.isfinite(amp)) or np.any(amp < 0):
+            raise ValueError(
+                "randomize['disturbance_amplitude'] must be (d_v [N], d_ω [N m]) >= 0, "
+                f"got {self.disturbance_amplitude!r}"
+            )
+        s(self, "disturbance_amplitude", (float(amp[0]), float(amp[1])))
+        seeds = np.asarray(self.spline_seed).reshape(-1)
+        if seeds.size != 2 or not (0 <= int(seeds[0]) < int(seeds[1]) <= 2**63 - 1):
+            raise ValueError(
+                f"randomize['spline_seed'] must be [lo, hi) integers, 0 <= lo < hi, "
+                f"got {self.spline_seed!r}"
+            )
+        s(self, "spline_seed", (int(seeds[0]), int(seeds[1])))
+        if self.plant is not None:
+            plants = (self.plant,) if isinstance(self.plant, str) else tuple(self.plant)
+            from .dynamics import PLANTS
+
+            bad = sorted(set(plants) - set(PLANTS))
+            if not plants or bad:
+                raise ValueError(
+                    f"randomize['plant'] must be a non-empty list of {sorted(PLANTS)}, "
+                    f"got {self.plant!r}"
+                )
+            s(self, "plant", tuple(str(p) for p in plants))
+
+    @classmethod
+    def from_kwarg(cls, value: Mapping[str, Any] | Randomization) -> Randomization:
+        if isinstance(value, Randomization):
+            return value
+        if not isinstance(value, Mapping):
+            raise TypeError(f"randomize must be a dict of ranges, got {value!r}")
+        valid = [f.name for f in fields(cls)]
+        unknown = sorted(set(value) - set(valid))
+        if unknown:
+            raise TypeError(f"randomize got unknown key(s) {unknown}; valid: {valid}")
+        return cls(**dict(value))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form (only the keys that are set, ranges as lists)."""
+        out: dict[str, Any] = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if v is None or v == f.default:
+                continue
+            out[f.name] = list(v) if isinstance(v, tuple) else v
+        return out
+
+
+@dataclass(frozen=True)
+class EpisodeDraw:
+    """One draw: what :func:`nh_envs.env.new_episode` applies on top of the env's config."""
+
+    task: Task  # the episode's task (a new reference when ``reference`` is randomized)
+    factors: tuple[tuple[str, float], ...] = ()  # true robot = nominal × these (after mismatch)
+    friction: tuple[float | None, float | None] = (None, None)  # true (c_v, c_c), None: keep
+    plant: str | None = None  # plant name (None: the env's)
+    plant_options: tuple[tuple[str, Any], ...] = ()  # options overriding the env's
+    disturbance: DisturbanceSpec | None = None  # None: the env's disturbance
+    init_position: float | None = None  # start-offset half-width [m] (None: the env's)
+    init_heading: float | None = None  # start-offset half-width [rad] (None: the env's)
+
+
+@functools.lru_cache(maxsize=8)
+def _unit_lap_length(family: str) -> float:
+    """Lap length of a lemniscate family at scale 1 [m] (numerical, 4096 chords)."""
+    cls = Lemniscate if family == "lemniscate" else FigureEight
+    ref = cls(scale=1.0, period=1.0)
+    t = np.linspace(0.0, 1.0, 4097)
+    x, y = ref.position(t, np)
+    return float(np.sum(np.hypot(np.diff(x), np.diff(y))))
+
+
+class Randomizer:
+    """Draws :class:`EpisodeDraw` from a :class:`Randomization` (the env calls it at reset)."""
+
+    def __init__(self, ranges: Randomization, config: EnvConfig) -> None:
+        self.ranges = ranges
+        self.config = config
+        r = ranges
+        if r.reference is not None and config.task != "tracking":
+            raise ValueError(
+                f"randomize['reference'] applies to the tracking task, not {config.task!r}"
+            )
+        plants = r.plant or (config.plant,)
+        if (r.epsilon is not None or r.grip is not None) and "flexible" not in plants:
+            raise ValueError(
+                "randomize['epsilon'] / ['grip'] need the flexible plant: make the env with "
+                "plant='flexible' or add 'flexible' to randomize['plant']"
+            )
+
+    @classmethod
+    def from_kwarg(cls, value: Mapping[str, Any] | Randomization, config: EnvConfig) -> Randomizer:
+        return cls(Randomization.from_kwarg(value), config)
+
+    def to_dict(self) -> dict[str, Any]:
+        return self.ranges.to_dict()
+
+    # -- drawing ----------------------------------------------------------------------
+    def sample(self, rng: np.random.Generator, env: Any) -> EpisodeDraw:
+        """One episode's draw, every number from ``rng`` in the fixed order of the docstring."""
+        r = self.ranges
+
+        def u(rg: Range | None) -> float | None:
+            return None if rg is None else float(rng.uniform(rg[0], rg[1]))
+
+        task = env.task
+        if r.reference is not None:
+            task = self._draw_task(rng, env)
+        init_position = u(r.init_position)
+        init_heading = u(r.init_heading)
+        factors: dict[str, float] = {}
+        for key in _FACTOR_KEYS:
+            f = u(getattr(r, key))
+            if f is not None:
+                factors[key] = f
+        pay = u(r.payload)
+        if pay is not None:
+            factors["mass"] = factors.get("mass", 1.0) * pay
+            factors["inertia"] = factors.get("inertia", 1.0) * pay
+        friction = (u(r.viscous_friction), u(r.coulomb_friction))
+        plant = None
+        if r.plant is not None:
+            plant = r.plant[int(rng.integers(len(r.plant)))]
+        opts: list[tuple[str, Any]] = []
+        if r.epsilon is not None:
+            lo, hi = math.log(r.epsilon[0]), math.log(r.epsilon[1])
+            opts.append(("epsilon", float(math.exp(rng.uniform(lo, hi)))))
+        g = u(r.grip)
+        if g is not None:
+            opts.append(("grip", g))
+        if (plant or self.config.plant) != "flexible":
+            opts = []  # drawn (fixed order) but meaningless on a rigid plant
+        dist = None
+        k = u(r.disturbance)
+        if k is not None:
+            a = r.disturbance_amplitude
+            dist = DisturbanceSpec(kind="noise", amplitude=(k * a[0], k * a[1]))
+        return EpisodeDraw(
+            task=task,
+            factors=tuple(sorted(factors.items())),
+            friction=friction,
+            plant=plant,
+            plant_options=tuple(opts),
+            disturbance=dist,
+            init_position=init_position,
+            init_heading=init_heading,
+        )
+
+    def _draw_task(self, rng: np.random.Generator, env: Any) -> Task:
+        from .tasks import TrackingTask
+
+        r = self.ranges
+        assert r.reference is not None
+        family = r.reference[int(rng.integers(len(r.reference)))]
+        speed = float(rng.uniform(*r.speed)) if r.speed is not None else None
+        kw: dict[str, Any] = {}
+        if family == "random_spline":
+            kw["seed"] = int(rng.integers(r.spline_seed[0], r.spline_seed[1]))
+            if r.extent is not None:
+                kw["extent"] = float(rng.uniform(*r.extent))
+            if speed is not None:
+                kw["speed"] = speed
+        elif family == "circle":
+            if r.radius is not None:
+                kw["radius"] = float(rng.uniform(*r.radius))
+            kw["ccw"] = bool(rng.random() < 0.5)
+            if speed is not None:
+                kw["speed"] = speed
+        elif family in ("lemniscate", "figure_eight"):
+            scale = float(rng.uniform(*r.scale)) if r.scale is not None else (
+                1.0 if family == "lemniscate" else 1.5
+            )
+            kw["scale"] = scale
+            if speed is not None:
+                kw["period"] = scale * _unit_lap_length(family) / speed
+        elif family == "sine":
+            if r.amplitude is not None:
+                kw["amplitude"] = float(rng.uniform(*r.amplitude))
+            if speed is not None:
+                kw["speed"] = speed
+        elif family == "line" and speed is not None:
+            kw["speed"] = speed
+        assert family in REFERENCES
+        ref = make_reference(family, **kw)
+        return TrackingTask(ref, max_error=env.task.max_error)
+
+
+def describe(value: Mapping[str, Any] | Randomization | None) -> dict[str, Any] | None:
+    """The JSON form of a ``randomize=`` value (for cards and logs); ``None`` stays ``None``."""
+    if value is None:
+        return None
+    return Randomization.from_kwarg(value).to_dict()
+
