@@ -7,5 +7,6 @@ Importing this package imports every controller module, which registers itself i
 from .base import BASELINES, Baseline, NotApplicableError, make_baseline, register_baseline
 
 # controller modules register themselves on import (one line each, below)
+from . import backstepping, kanayama, nn_backstepping, stabilization  # noqa: F401, E402  (001, 002)
 
 __all__ = ["BASELINES", "Baseline", "NotApplicableError", "make_baseline", "register_baseline"]

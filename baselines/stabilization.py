@@ -63,7 +63,7 @@ __all__ = [
 ]
 
 _VARIANTS = ("nn", "backstepping")
-_G_FUNCTIONS = ("switched", "quadratic")
+_G_FUNCTIONS = ("quadratic", "switched")
 
 
 @dataclass(frozen=True, slots=True)
@@ -71,7 +71,7 @@ class StabilizationGains:
     """001 §5.2 gains plus the cart excitation (module docstring)."""
 
     variant: str = "nn"  # "nn" (001 §5.2) or "backstepping" (001 §3 law on the cart)
-    g_function: str = "switched"  # "switched" (eq. 54) or "quadratic" (eq. 42)
+    g_function: str = "quadratic"  # "quadratic" (eq. 42) or "switched" (eq. 54)
     eps1: float = 0.02  # ε1 of eq. 54, radius in the mixed norm ‖e‖ (chosen)
     k1: float = 10.0  # [1/s]
     k2: float = 5.0  # [1/m^2]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -114,9 +114,7 @@ class EnvConfig:
         if self.task not in TASKS:
             raise ValueError(f"unknown task {self.task!r}; choose one of {sorted(TASKS)}")
         if self.observation not in _OBS_MODES:
-            raise ValueError(
-                f"observation must be one of {_OBS_MODES}, got {self.observation!r}"
-            )
+            raise ValueError(f"observation must be one of {_OBS_MODES}, got {self.observation!r}")
         for name in ("dt", "duration"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -224,8 +222,11 @@ def new_episode(
     if draw is not None:
         if draw.factors:
             robot = robot.scaled(**dict(draw.factors))
-        fr = {k: v for k, v in zip(("viscous_friction", "coulomb_friction"), draw.friction)
-              if v is not None}
+        fr = {
+            k: v
+            for k, v in zip(("viscous_friction", "coulomb_friction"), draw.friction)
+            if v is not None
+        }
         if fr:
             robot = robot.replace(**fr)
         if draw.init_position is not None:
@@ -449,7 +450,7 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
     * v0: initial release (rigid, flexible and pymunk plants; tracking, path following, parking).
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 50}  # noqa: RUF012
 
     def __init__(
         self,
@@ -490,8 +491,12 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             )
         self.render_mode = render_mode
         plant_options: dict[str, Any] = {}
-        for key, val in (("epsilon", epsilon), ("grip", grip), ("obstacles", obstacles),
-                         ("arena", arena)):
+        for key, val in (
+            ("epsilon", epsilon),
+            ("grip", grip),
+            ("obstacles", obstacles),
+            ("arena", arena),
+        ):
             if val is not None:
                 plant_options[key] = val
         if mismatch is not None and not isinstance(mismatch, Mapping):
@@ -519,15 +524,23 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             plant_options=tuple(sorted(plant_options.items())),
         )
         self._build_kwargs = dict(
-            reference=reference, reference_kwargs=dict(reference_kwargs), target=target,
+            reference=reference,
+            reference_kwargs=dict(reference_kwargs),
+            target=target,
             path_speed=path_speed,
         )
         self.task: Task = _build_task(
-            task, reference, dict(reference_kwargs), target, path_speed, self.config.duration,
+            task,
+            reference,
+            dict(reference_kwargs),
+            target,
+            path_speed,
+            self.config.duration,
             max_error,
         )
         self._plant_key: tuple[str, tuple[tuple[str, Any], ...]] = (
-            self.config.plant, self.config.plant_options
+            self.config.plant,
+            self.config.plant_options,
         )
         self.plant: Plant = self._make_plant()
         self.collision_terminates = (
@@ -548,7 +561,8 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         self.observation_names: tuple[str, ...] = names
         #: the fields of ``info["measurement_vector"]`` (the "measurement" observation)
         self.measurement_names: tuple[str, ...] = (
-            *MEASUREMENT_NAMES, *self.task.measurement_extras
+            *MEASUREMENT_NAMES,
+            *self.task.measurement_extras,
         )
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(len(names),), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
@@ -602,8 +616,10 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             task = self.task = draw.task
             cfg = self.config
             if draw.plant is None or draw.plant == cfg.plant:  # the env's options, then the draw's
-                key = (cfg.plant, tuple(sorted({**dict(cfg.plant_options),
-                                                **dict(draw.plant_options)}.items())))
+                key = (
+                    cfg.plant,
+                    tuple(sorted({**dict(cfg.plant_options), **dict(draw.plant_options)}.items())),
+                )
             else:
                 key = (draw.plant, tuple(sorted(draw.plant_options)))
             if key != self._plant_key:  # rebuild only on a change (plants are cheap to build)
@@ -615,8 +631,9 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         self._dist = ep.disturbance
         self._s = tuple(
             float(c)
-            for c in self.plant.initial_state(np.array([ep.pose]), np.array([ep.velocity]),
-                                              ep.robot)[0]
+            for c in self.plant.initial_state(
+                np.array([ep.pose]), np.array([ep.velocity]), ep.robot
+            )[0]
         )
         self._t = 0.0
         self._k = 0
@@ -653,8 +670,11 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         s_new = self.plant.step_scalar(self._s, torque, d, robot, self.config.dt)
         self._k += 1
         if not all(map(math.isfinite, s_new)):
-            info = {"numerical_failure": True, "position_error": math.nan,
-                    "heading_error": math.nan}
+            info = {
+                "numerical_failure": True,
+                "position_error": math.nan,
+                "heading_error": math.nan,
+            }
             self._prev_action = (a_r, a_l)
             return self._last_obs.copy(), 0.0, True, False, info
         self._s = s_new
@@ -686,7 +706,9 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             z = self.np_random.normal(size=5)  # (x, y, θ, ΩR, ΩL), the vector env's order
             sp = cfg.noise_pose
             pose_m = (
-                s[0] + float(z[0]) * sp[0], s[1] + float(z[1]) * sp[1], s[2] + float(z[2]) * sp[2]
+                s[0] + float(z[0]) * sp[0],
+                s[1] + float(z[1]) * sp[1],
+                s[2] + float(z[2]) * sp[2],
             )
             om_r = meas[2] + float(z[3]) * cfg.noise_wheel
             om_l = meas[3] + float(z[4]) * cfg.noise_wheel
@@ -699,8 +721,11 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         )
         if noisy:  # metrics and reward read the true state
             true_out = self.task.evaluate(self._t, *pose, meas[0], meas[1], list(self._mem), math)
-            self._true_errors = (float(true_out.reward_rho), float(true_out.head_err),
-                                 float(true_out.dv))
+            self._true_errors = (
+                float(true_out.reward_rho),
+                float(true_out.head_err),
+                float(true_out.dv),
+            )
         else:
             self._true_errors = (float(out.reward_rho), float(out.head_err), float(out.dv))
         self._last_out = out

@@ -104,9 +104,7 @@ class RobotParams:
         names = {f.name for f in dataclasses.fields(self)}
         unknown = sorted(set(changes) - names)
         if unknown:
-            raise TypeError(
-                f"RobotParams has no field(s) {unknown}; valid fields: {sorted(names)}"
-            )
+            raise TypeError(f"RobotParams has no field(s) {unknown}; valid fields: {sorted(names)}")
         return dataclasses.replace(self, **changes)
 
     def scaled(self, **factors: float) -> RobotParams:

@@ -268,7 +268,10 @@ class PathFollowingTask(Task):
     weights = RewardWeights(gauss=0.35, sharp=0.3, heading=0.15, speed=0.2)
 
     def __init__(
-        self, path: Path, speed: float | tuple[float, float], duration: float,
+        self,
+        path: Path,
+        speed: float | tuple[float, float],
+        duration: float,
         max_error: float = 3.0,
     ) -> None:
         super().__init__(max_error)
@@ -307,8 +310,14 @@ class PathFollowingTask(Task):
         alpha = wrap_angle(th - p.theta, m)
         vs, dvs = self.desired_speed(t)
         ref = RefSample(
-            x=p.x, y=p.y, theta=p.theta, v=vs, omega=p.kappa * vs, dv=dvs,
-            domega=p.dkappa_ds * vs * vs + p.kappa * dvs, ddomega=0.0 * vs,
+            x=p.x,
+            y=p.y,
+            theta=p.theta,
+            v=vs,
+            omega=p.kappa * vs,
+            dv=dvs,
+            domega=p.dkappa_ds * vs * vs + p.kappa * dvs,
+            ddomega=0.0 * vs,
         )
         obs = [d, m.sin(alpha), m.cos(alpha), p.kappa, v, w, vs, dvs]
         for h in LOOKAHEAD_TIMES:
@@ -317,8 +326,15 @@ class PathFollowingTask(Task):
             obs.append(bx)
             obs.append(by)
         extras = [s, d, alpha, p.kappa, p.dkappa_ds]
-        return TaskOut(ref, extras, obs, abs(d) if m is math else np.abs(d), alpha,
-                       abs(d) if m is math else np.abs(d), v - vs)
+        return TaskOut(
+            ref,
+            extras,
+            obs,
+            abs(d) if m is math else np.abs(d),
+            alpha,
+            abs(d) if m is math else np.abs(d),
+            v - vs,
+        )
 
     def finished(self, t: float, mem: Any) -> bool:
         return (not self.path.closed) and float(np.max(mem)) >= self.path.length - 1e-6

@@ -19,7 +19,6 @@ import math
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -41,7 +40,7 @@ def _columns(cols: list[Any], n: int) -> np.ndarray:
 class NonholonomicVectorEnv(VectorEnv):
     """N :class:`~nh_envs.env.NonholonomicEnv` robots in one batched simulation."""
 
-    metadata: dict[str, Any] = {  # noqa: RUF012
+    metadata: dict[str, Any] = {
         "render_modes": [],
         "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
@@ -60,10 +59,11 @@ class NonholonomicVectorEnv(VectorEnv):
         self.plant = t.plant
         self.observation_names = t.observation_names
         self.measurement_names = t.measurement_names
-        self.single_observation_space: spaces.Box = t.observation_space
-        self.single_action_space: spaces.Box = t.action_space
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._obs_dim = len(t.observation_names)
+        self.single_observation_space = t.observation_space
+        self.single_action_space = t.action_space
+        self.observation_space = batch_space(t.observation_space, self.num_envs)
+        self.action_space = batch_space(t.action_space, self.num_envs)
         self._looped = t.randomizer is not None
         self._envs: list[NonholonomicEnv] = []
         if self._looped:
@@ -112,7 +112,7 @@ class NonholonomicVectorEnv(VectorEnv):
         self._torque = np.zeros((n, 2))
         self._mem = np.zeros(n)
         self._episodes: list[Episode] = [None] * n  # type: ignore[list-item]
-        self._last_obs = np.zeros((n, *self.single_observation_space.shape), dtype=np.float32)
+        self._last_obs = np.zeros((n, self._obs_dim), dtype=np.float32)
         self._reset_rows(np.arange(n), options)
         obs, info = self._observe(np.ones(n, dtype=bool))
         self._last_obs = obs
@@ -283,7 +283,7 @@ class NonholonomicVectorEnv(VectorEnv):
         self, a: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         n = self.num_envs
-        obs = np.zeros((n, *self.single_observation_space.shape), dtype=np.float32)
+        obs = np.zeros((n, self._obs_dim), dtype=np.float32)
         rew = np.zeros(n)
         term = np.zeros(n, dtype=bool)
         trunc = np.zeros(n, dtype=bool)

@@ -141,9 +141,7 @@ def test_measurement_names_and_info_agree():
 def test_numerical_failure_ends_episode_without_nan(monkeypatch):
     env = NonholonomicEnv("tracking", reference="circle", duration=2.0)
     obs0, _ = env.reset(seed=0)
-    monkeypatch.setattr(
-        env.plant, "step_scalar", lambda s, *a, **k: tuple(math.nan for _ in s)
-    )
+    monkeypatch.setattr(env.plant, "step_scalar", lambda s, *a, **k: tuple(math.nan for _ in s))
     obs, r, term, trunc, info = env.step(np.zeros(2))
     assert term and info["numerical_failure"]
     assert np.all(np.isfinite(obs)) and math.isfinite(r)
@@ -161,13 +159,21 @@ def test_task_observation_invariant_to_rigid_motion():
     phi, dx, dy = 1.1, 3.0, -2.0
     a = NonholonomicEnv("tracking", reference="circle", radius=1.5, speed=0.5, duration=2.0)
     b = NonholonomicEnv(
-        "tracking", reference="circle", radius=1.5, speed=0.5, centre=(dx, dy), phase=phi,
+        "tracking",
+        reference="circle",
+        radius=1.5,
+        speed=0.5,
+        centre=(dx, dy),
+        phase=phi,
         duration=2.0,
     )
     pose_a = (1.6, 0.1, math.pi / 2 + 0.2)
     c, s = math.cos(phi), math.sin(phi)
-    pose_b = (c * pose_a[0] - s * pose_a[1] + dx, s * pose_a[0] + c * pose_a[1] + dy,
-              pose_a[2] + phi)
+    pose_b = (
+        c * pose_a[0] - s * pose_a[1] + dx,
+        s * pose_a[0] + c * pose_a[1] + dy,
+        pose_a[2] + phi,
+    )
     oa, _ = a.reset(seed=0, options={"pose": pose_a, "velocity": (0.2, 0.1)})
     ob, _ = b.reset(seed=0, options={"pose": pose_b, "velocity": (0.2, 0.1)})
     np.testing.assert_allclose(oa, ob, atol=1e-5)
@@ -235,9 +241,14 @@ def test_reward_keeps_paying_below_a_centimetre():
     "env_id, kw",
     [
         ("nh_envs/Tracking-v0", {}),
-        ("nh_envs/Tracking-v0", {"noise": {"pose": 0.01, "wheel_speeds": 0.1},
-                                 "disturbance": {"kind": "noise", "amplitude": [1.0, 0.3]},
-                                 "observation": "measurement"}),
+        (
+            "nh_envs/Tracking-v0",
+            {
+                "noise": {"pose": 0.01, "wheel_speeds": 0.1},
+                "disturbance": {"kind": "noise", "amplitude": [1.0, 0.3]},
+                "observation": "measurement",
+            },
+        ),
         ("nh_envs/Parking-v0", {}),
         ("nh_envs/PathFollowing-v0", {}),
     ],

@@ -28,8 +28,16 @@ def _state(v=0.0, w=0.0, th=0.0):
 # -- parameters ---------------------------------------------------------------------------
 @pytest.mark.parametrize(
     "field, value",
-    [("mass", 0.0), ("mass", -1.0), ("inertia", -0.1), ("half_track", 0.0), ("wheel_radius", math.nan),
-     ("wheel_inertia", -1e-3), ("torque_limit", 0.0), ("coulomb_friction", -1.0)],
+    [
+        ("mass", 0.0),
+        ("mass", -1.0),
+        ("inertia", -0.1),
+        ("half_track", 0.0),
+        ("wheel_radius", math.nan),
+        ("wheel_inertia", -1e-3),
+        ("torque_limit", 0.0),
+        ("coulomb_friction", -1.0),
+    ],
 )
 def test_invalid_params_name_the_field(field, value):
     with pytest.raises(ValueError, match=field):
@@ -187,7 +195,11 @@ def test_matches_radau(robot, coulomb, n_sub):
         s = plant.step(s, np.array([tau]), np.zeros((1, 2)), p, dt)
         sol = solve_ivp(
             lambda _t, z, tau=tau: rigid.derivatives(*z, *tau, 0.0, 0.0, p, np),
-            (0.0, dt), y, method="Radau", rtol=1e-10, atol=1e-12,
+            (0.0, dt),
+            y,
+            method="Radau",
+            rtol=1e-10,
+            atol=1e-12,
         )
         y = sol.y[:, -1]
         worst = max(worst, math.hypot(s[0, 0] - y[0], s[0, 1] - y[1]))

@@ -83,8 +83,9 @@ class DisturbanceSpec:
             phase = np.asarray(self.phase)
             if self.random_phase:
                 phase = _rng(rng).uniform(0.0, 2 * np.pi, size=2)
-            return Disturbance(a[:, None], np.asarray(self.frequency)[:, None], phase[:, None],
-                               np.zeros(2))
+            return Disturbance(
+                a[:, None], np.asarray(self.frequency)[:, None], phase[:, None], np.zeros(2)
+            )
         g = _rng(rng)
         k = int(self.components)
         w = g.uniform(0.0, 1.0, size=(2, k))
@@ -137,7 +138,9 @@ class Disturbance:
         return out
 
 
-def make_disturbance_spec(value: None | str | Mapping[str, Any] | DisturbanceSpec) -> DisturbanceSpec:
+def make_disturbance_spec(
+    value: None | str | Mapping[str, Any] | DisturbanceSpec,
+) -> DisturbanceSpec:
     """From the env's flat ``disturbance=`` kwarg: ``None``, a kind name, a dict, or a spec."""
     if value is None:
         return DisturbanceSpec()

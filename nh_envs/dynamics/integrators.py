@@ -22,9 +22,7 @@ def rk4(f: Callable[..., Components], s: Components, h: float, *args: Any) -> Co
     k3 = f(*[si + 0.5 * h * ki for si, ki in zip(s, k2)], *args)
     k4 = f(*[si + h * ki for si, ki in zip(s, k3)], *args)
     h6 = h / 6.0
-    return tuple(
-        si + h6 * (a + 2.0 * b + 2.0 * c + d) for si, a, b, c, d in zip(s, k1, k2, k3, k4)
-    )
+    return tuple(si + h6 * (a + 2.0 * b + 2.0 * c + d) for si, a, b, c, d in zip(s, k1, k2, k3, k4))
 
 
 def rk4_substeps(

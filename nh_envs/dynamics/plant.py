@@ -67,8 +67,12 @@ class Plant(ABC):
 
     # -- scalar fast path (single env) --------------------------------------------
     def step_scalar(
-        self, s: tuple[float, ...], torque: tuple[float, float], disturbance: tuple[float, float],
-        robot: Any, dt: float,
+        self,
+        s: tuple[float, ...],
+        torque: tuple[float, float],
+        disturbance: tuple[float, float],
+        robot: Any,
+        dt: float,
     ) -> tuple[float, ...]:
         """One env's step on a tuple of floats. Default: the batched step with N = 1."""
         out = self.step(np.array([s]), np.array([torque]), np.array([disturbance]), robot, dt)
@@ -120,8 +124,12 @@ class RigidPlant(Plant):
         }
 
     def step_scalar(
-        self, s: tuple[float, ...], torque: tuple[float, float], disturbance: tuple[float, float],
-        robot: Any, dt: float,
+        self,
+        s: tuple[float, ...],
+        torque: tuple[float, float],
+        disturbance: tuple[float, float],
+        robot: Any,
+        dt: float,
     ) -> tuple[float, ...]:
         lim = robot.torque_limit
         tr = min(max(torque[0], -lim), lim)

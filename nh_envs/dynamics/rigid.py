@@ -152,7 +152,22 @@ def kinetic_energy(v: Any, w: Any, p: Any) -> Any:
 
 def rhs(state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, p: Any) -> np.ndarray:
     """Batched ``ṡ = f(s, τ, τ_d)`` on arrays ``(N, 7), (N, 2), (N, 2) -> (N, 7)``."""
-    out = derivatives(*state.T, *torque.T, *disturbance.T, p, np)
+    x, y, th, phr, phl, v, w = state.T
+    out = derivatives(
+        x,
+        y,
+        th,
+        phr,
+        phl,
+        v,
+        w,
+        torque[:, 0],
+        torque[:, 1],
+        disturbance[:, 0],
+        disturbance[:, 1],
+        p,
+        np,
+    )
     return np.stack(out, axis=-1)
 
 
@@ -186,7 +201,7 @@ def step(
     state = np.asarray(state, dtype=float)
     tau = saturate(np.asarray(torque, dtype=float), p)
     d = np.zeros_like(tau) if disturbance is None else np.asarray(disturbance, dtype=float)
-    out = step_components(tuple(state.T), *tau.T, *d.T, p, dt, n_sub, np)
+    out = step_components(tuple(state.T), tau[:, 0], tau[:, 1], d[:, 0], d[:, 1], p, dt, n_sub, np)
     return np.stack(out, axis=-1)
 
 
