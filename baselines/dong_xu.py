@@ -173,11 +173,16 @@ def chained_dynamics(
     return (m12 * x2 + inertia, m12, m12, mass + 0.0 * x2), (m12 * dx2, mass * dx2)
 
 
-def regressor(x2: Any, dx2: Any, xi1: Any, xi2: Any, dxi1: Any, dxi2: Any) -> np.ndarray:
-    """``Y2(x, ẋ, ξ, ξ̇)`` ``(n, 2, 2)`` with ``M2 ξ̇ + C2 ξ = Y2 a`` (000 Property 4)."""
-    row1 = np.stack([x2 * x2 * dxi1 + x2 * dxi2 + x2 * dx2 * xi1, dxi1], axis=-1)
-    row2 = np.stack([x2 * dxi1 + dxi2 + dx2 * xi1, 0.0 * dxi1], axis=-1)
-    return np.stack([row1, row2], axis=-2)
+def regressor(
+    x2: Any, dx2: Any, xi1: Any, xi2: Any, dxi1: Any, dxi2: Any
+) -> tuple[Any, Any, Any]:
+    """The nonzero entries ``(Y11, Y12, Y21)`` of ``Y2(x, ẋ, ξ, ξ̇)`` (``Y22 = 0``), with
+    ``M2 ξ̇ + C2 ξ = Y2 a`` (000 Property 4)::
+
+        Y11 = x2² ξ̇1 + x2 ξ̇2 + x2 ẋ2 ξ1,   Y12 = ξ̇1,   Y21 = x2 ξ̇1 + ξ̇2 + ẋ2 ξ1
+    """
+    y21 = x2 * dxi1 + dxi2 + dx2 * xi1
+    return x2 * y21, dxi1, y21
 
 
 def input_matrix_inverse(x2: Any, r: float, half: float, f1: Any, f2: Any) -> tuple[Any, Any]:
@@ -260,9 +265,9 @@ def dong_xu_law(
     f1 = m11 * deta1 + m12 * deta2 + c11 * eta1 - g.kp[0] * ut1 - lam1
     f2 = m21 * deta1 + m22 * deta2 + c21 * eta1 - g.kp[1] * ut2 - lam2
     tau_r, tau_l = input_matrix_inverse(c.x2, r, half, f1, f2)
-    y2m = regressor(c.x2, dx2, eta1, eta2, deta1, deta2)
-    ut = np.stack([ut1, ut2], axis=-1)
-    da = -np.einsum("nji,nj->ni", y2m, ut) / np.asarray(g.gamma)  # −Γ⁻¹ Y2ᵀ ũ (eq. 18)
+    y11, y12, y21 = regressor(c.x2, dx2, eta1, eta2, deta1, deta2)
+    # −Γ⁻¹ Y2ᵀ ũ (eq. 18)
+    da = np.stack([-(y11 * ut1 + y21 * ut2) / g.gamma[0], -(y12 * ut1) / g.gamma[1]], axis=-1)
     return np.stack([tau_r, tau_l], axis=-1), da, dp
 
 

@@ -648,6 +648,10 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         return obs, info
 
     def _check_action(self, action: Any) -> tuple[float, float]:
+        if type(action) is np.ndarray and action.shape == (2,):  # the common case, fast
+            a0, a1 = float(action[0]), float(action[1])
+            if math.isfinite(a0) and math.isfinite(a1):
+                return min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
         a = np.asarray(action, dtype=float)
         if a.size != 2:
             raise ValueError(f"action must have 2 entries (τR, τL fractions), got shape {a.shape}")

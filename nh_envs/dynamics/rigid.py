@@ -101,6 +101,22 @@ def accelerations(
     (I_G + m a² + 2b²I_w/r²) ω̇ + m a v ω = b(τR − τL − τ_f,R + τ_f,L)/r + d_ω
     """
     om_r, om_l = wheel_speeds(v, w, p)
+    return _accelerations(v, w, om_r, om_l, tau_r, tau_l, d_v, d_w, p, m)
+
+
+def _accelerations(
+    v: Any,
+    w: Any,
+    om_r: Any,
+    om_l: Any,
+    tau_r: Any,
+    tau_l: Any,
+    d_v: Any,
+    d_w: Any,
+    p: Any,
+    m: ModuleType,
+) -> tuple[Any, Any]:
+    """:func:`accelerations` with the wheel speeds already known (the hot path)."""
     q_v, q_w = generalized_force(tau_r, tau_l, om_r, om_l, d_v, d_w, p, m)
     ma = p.mass * p.com_offset
     return (q_v + ma * w * w) / p.mass_eff, (q_w - ma * v * w) / p.inertia_eff
@@ -123,7 +139,7 @@ def derivatives(
 ) -> tuple[Any, ...]:
     """ṡ for the state components ``(x, y, θ, φR, φL, v, ω)``."""
     om_r, om_l = wheel_speeds(v, w, p)
-    vd, wd = accelerations(v, w, tau_r, tau_l, d_v, d_w, p, m)
+    vd, wd = _accelerations(v, w, om_r, om_l, tau_r, tau_l, d_v, d_w, p, m)
     return (v * m.cos(th), v * m.sin(th), w, om_r, om_l, vd, wd)
 
 

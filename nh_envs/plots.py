@@ -1,0 +1,206 @@
+"""Leaderboard plots (PNG): trajectories over the reference, error against time, torques, and a
+grouped bar chart of ``rmse_pos`` per scenario and policy.
+
+matplotlib is imported here only, through its object-oriented API on the Agg canvas (no
+pyplot, no change of the user's backend); without it an ImportError names
+``pip install 'nh-envs[plots]'``. Each scenario plots the first seed's episode of every policy.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "plot_trajectories",
+    "plot_errors",
+    "plot_torques",
+    "plot_bars",
+    "plot_bench",
+    "policy_colors",
+]
+
+_HINT = "pip install 'nh-envs[plots]'"
+
+
+def _mpl() -> tuple[Any, Any]:
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError as exc:
+        raise ImportError(f"plots need matplotlib; install it with: {_HINT}") from exc
+    return Figure, FigureCanvasAgg
+
+
+def _figure(size: tuple[float, float]) -> Any:
+    Figure, Canvas = _mpl()
+    fig = Figure(figsize=size, dpi=100, layout="constrained")
+    Canvas(fig)
+    return fig
+
+
+def _save(fig: Any, path: str) -> str:
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path)
+    return path
+
+
+def policy_colors(policies: Sequence[str]) -> dict[str, Any]:
+    """A fixed colour per policy (tab10, then tab20), in the given order."""
+    import matplotlib
+
+    cmap = matplotlib.colormaps["tab10" if len(policies) <= 10 else "tab20"]
+    return {p: cmap(i % cmap.N) for i, p in enumerate(policies)}
+
+
+def _thin(n: int, max_points: int = 4000) -> slice:
+    return slice(None, None, max(1, int(math.ceil(n / max_points))))
+
+
+def plot_trajectories(
+    title: str, series: Mapping[str, Mapping[str, np.ndarray]], path: str,
+    colors: Mapping[str, Any] | None = None,
+) -> str:
+    """x-y paths of every policy over the reference (dashed black; parking: the target ★)."""
+    fig = _figure((6.4, 5.6))
+    ax = fig.add_subplot()
+    colors = colors or policy_colors(list(series))
+    first = next(iter(series.values()))
+    ref = first["reference"]
+    if np.ptp(ref[:, 0]) + np.ptp(ref[:, 1]) < 1e-9:
+        ax.plot(ref[0, 0], ref[0, 1], "k*", ms=14, label="target")
+    else:
+        sl = _thin(len(ref))
+        ax.plot(ref[sl, 0], ref[sl, 1], "k--", lw=1.2, label="reference")
+    for name, s in series.items():
+        p = s["pose"]
+        sl = _thin(len(p))
+        ax.plot(p[sl, 0], p[sl, 1], color=colors[name], lw=1.3, label=name)
+        ax.plot(p[0, 0], p[0, 1], "o", color=colors[name], ms=4)
+        ax.plot(p[-1, 0], p[-1, 1], "s", color=colors[name], ms=4)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"{title}: trajectories (o start, □ end)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    return _save(fig, path)
+
+
+def plot_errors(
+    title: str, series: Mapping[str, Mapping[str, np.ndarray]], path: str,
+    colors: Mapping[str, Any] | None = None,
+) -> str:
+    """Position error (log scale) and heading error against time."""
+    fig = _figure((7.5, 5.2))
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    colors = colors or policy_colors(list(series))
+    for name, s in series.items():
+        t = s["time"]
+        sl = _thin(len(t))
+        ax1.semilogy(t[sl], np.maximum(s["pos_err"][sl], 1e-9), color=colors[name], lw=1.1,
+                     label=name)
+        ax2.plot(t[sl], s["heading_err"][sl], color=colors[name], lw=1.1)
+    ax1.set_ylabel("position error [m]")
+    ax2.set_ylabel("heading error [rad]")
+    ax2.set_xlabel("t [s]")
+    ax1.set_title(f"{title}: error against time")
+    for ax in (ax1, ax2):
+        ax.grid(True, alpha=0.3)
+    ax1.legend(fontsize=7, loc="best")
+    return _save(fig, path)
+
+
+def plot_torques(
+    title: str, series: Mapping[str, Mapping[str, np.ndarray]], path: str,
+    colors: Mapping[str, Any] | None = None,
+) -> str:
+    """Applied wheel torques τR, τL against time."""
+    fig = _figure((7.5, 5.2))
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    colors = colors or policy_colors(list(series))
+    for name, s in series.items():
+        t, tau = s["time"][1:], s["torque"][1:]
+        sl = _thin(len(t))
+        ax1.plot(t[sl], tau[sl, 0], color=colors[name], lw=0.9, label=name)
+        ax2.plot(t[sl], tau[sl, 1], color=colors[name], lw=0.9)
+    ax1.set_ylabel("τ_R [N m]")
+    ax2.set_ylabel("τ_L [N m]")
+    ax2.set_xlabel("t [s]")
+    ax1.set_title(f"{title}: wheel torques")
+    for ax in (ax1, ax2):
+        ax.grid(True, alpha=0.3)
+    ax1.legend(fontsize=7, loc="best")
+    return _save(fig, path)
+
+
+def plot_bars(
+    entries: Sequence[Any], scenarios: Sequence[str], policies: Sequence[str], path: str,
+    metric: str = "rmse_pos", colors: Mapping[str, Any] | None = None,
+) -> str:
+    """Grouped bars of ``metric`` (mean, 95 % interval as error bars; log scale) per scenario
+    and policy; missing bars are not applicable or errors."""
+    cell = {(e.scenario, e.policy): e for e in entries}
+    n_s, n_p = len(scenarios), max(len(policies), 1)
+    fig = _figure((max(8.0, 0.32 * n_s * max(n_p, 3) / 3 + 2), 5.0))
+    ax = fig.add_subplot()
+    colors = colors or policy_colors(list(policies))
+    width = 0.8 / n_p
+    x = np.arange(n_s)
+    for j, pol in enumerate(policies):
+        mean, lo, hi = [], [], []
+        for sc in scenarios:
+            e = cell.get((sc, pol))
+            st = e.stats.get(metric) if e is not None and e.status == "ok" else None
+            if st is None or not math.isfinite(st[0]) or st[0] <= 0:
+                mean.append(np.nan)
+                lo.append(0.0)
+                hi.append(0.0)
+            else:
+                mean.append(st[0])
+                lo.append(max(st[0] - st[1], 0.0))
+                hi.append(max(st[2] - st[0], 0.0))
+        ax.bar(x + (j - (n_p - 1) / 2) * width, mean, width, yerr=[lo, hi], capsize=1.5,
+               color=colors[pol], label=pol, error_kw={"lw": 0.6})
+    ax.set_yscale("log")
+    ax.set_xticks(x)
+    ax.set_xticklabels(scenarios, rotation=60, ha="right", fontsize=7)
+    ax.set_ylabel(f"{metric} [m]")
+    ax.set_title(f"{metric} per scenario and policy (mean over seeds, 95 % interval)")
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(fontsize=7, ncols=min(n_p, 6), loc="upper left")
+    return _save(fig, path)
+
+
+def plot_bench(
+    res: Any, out_dir: str, *, n_jobs: int = 1, progress: Callable[[int], Any] | None = None,
+) -> list[str]:
+    """Every plot of a :class:`~nh_envs.leaderboard.BenchResult` into ``out_dir``.
+
+    Per scenario ``<name>_trajectory.png``, ``<name>_error.png``, ``<name>_torque.png`` (the
+    first seed's episode of each policy that ran it), then ``rmse_pos.png``.
+    """
+    _mpl()
+    names = [p.name for p in res.policies]
+    colors = policy_colors(names)
+    by: dict[str, dict[str, Any]] = {}
+    for ep in res.episodes:
+        if ep.series is not None and ep.applicable:
+            by.setdefault(ep.scenario, {}).setdefault(ep.policy, ep.series)
+    paths = []
+    for sc in res.scenarios:
+        series = {p: by[sc.name][p] for p in names if p in by.get(sc.name, {})}
+        if series:
+            base = os.path.join(out_dir, sc.name)
+            paths.append(plot_trajectories(sc.name, series, f"{base}_trajectory.png", colors))
+            paths.append(plot_errors(sc.name, series, f"{base}_error.png", colors))
+            paths.append(plot_torques(sc.name, series, f"{base}_torque.png", colors))
+        if progress is not None:
+            progress(1)
+    paths.append(plot_bars(res.entries, [sc.name for sc in res.scenarios], names,
+                           os.path.join(out_dir, "rmse_pos.png"), colors=colors))
+    return paths
