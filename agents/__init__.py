@@ -17,8 +17,15 @@ from typing import Any
 
 from .load import AgentLoadError, AgentPolicy, load, shipped
 
-__all__ = ["load", "shipped", "train", "TrainArgs", "ResidualWrapper", "AgentPolicy",
-           "AgentLoadError"]
+__all__ = [
+    "load",
+    "shipped",
+    "train",
+    "TrainArgs",
+    "ResidualWrapper",
+    "AgentPolicy",
+    "AgentLoadError",
+]
 
 
 def train(
@@ -34,8 +41,14 @@ def train(
     from .training import TrainArgs
     from .training import train as _train
 
-    args = TrainArgs(algo=algo, env=env_id, env_kwargs=dict(env_kwargs or {}),
-                     timesteps=total_timesteps, seed=seed, **options)
+    args = TrainArgs(
+        algo=algo,
+        env=env_id,
+        env_kwargs=dict(env_kwargs or {}),
+        timesteps=total_timesteps,
+        seed=seed,
+        **options,
+    )
     return _train(args)
 
 

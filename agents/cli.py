@@ -25,18 +25,29 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--algo", required=True, choices=["ppo", "sac", "td3"])
     p.add_argument("--env", default="nh_envs/Tracking-v0", help="a registered nh_envs id")
-    p.add_argument("--env-kwargs", default="{}", help="JSON object of env kwargs (over the config's)")
-    p.add_argument("--config", default=None,
-                   help="YAML config (default: agents/configs/<algo>_<task>.yaml)")
+    p.add_argument(
+        "--env-kwargs", default="{}", help="JSON object of env kwargs (over the config's)"
+    )
+    p.add_argument(
+        "--config", default=None, help="YAML config (default: agents/configs/<algo>_<task>.yaml)"
+    )
     p.add_argument("--timesteps", type=int, default=None, help="env steps (default: the config's)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", default=None, help="output directory (default: runs/<algo>_<task>_s<seed>)")
-    p.add_argument("--name", default=None, help="agent name in the card (default: the out dir name)")
+    p.add_argument(
+        "--out", default=None, help="output directory (default: runs/<algo>_<task>_s<seed>)"
+    )
+    p.add_argument(
+        "--name", default=None, help="agent name in the card (default: the out dir name)"
+    )
     p.add_argument("--n-envs", type=int, default=None)
     p.add_argument("--eval-freq", type=int, default=None, help="env steps between evaluations")
     p.add_argument("--eval-episodes", type=int, default=None)
-    p.add_argument("--residual", default=None, metavar="BASELINE",
-                   help="train a residual agent correcting this baseline")
+    p.add_argument(
+        "--residual",
+        default=None,
+        metavar="BASELINE",
+        help="train a residual agent correcting this baseline",
+    )
     p.add_argument("--residual-scale", type=float, default=None)
     p.add_argument("--checkpoint-freq", type=int, default=None, help="env steps (0: none)")
     p.add_argument("--checkpoint-dir", default=None)
@@ -61,12 +72,24 @@ def parse_train_args(argv: Sequence[str]):  # type: ignore[no-untyped-def]
     if out is None:
         out = f"runs/{ns.algo}_{task_of(ns.env)}_s{ns.seed}"
     return TrainArgs(
-        algo=ns.algo, env=ns.env, env_kwargs=env_kwargs, config=ns.config,
-        timesteps=ns.timesteps, seed=ns.seed, out=out, n_envs=ns.n_envs,
-        eval_freq=ns.eval_freq, eval_episodes=ns.eval_episodes, residual=ns.residual,
-        residual_scale=ns.residual_scale, checkpoint_freq=ns.checkpoint_freq,
-        checkpoint_dir=ns.checkpoint_dir, tensorboard=ns.tensorboard,
-        progress_bar=not ns.no_progress, name=ns.name, argv=tuple(argv),
+        algo=ns.algo,
+        env=ns.env,
+        env_kwargs=env_kwargs,
+        config=ns.config,
+        timesteps=ns.timesteps,
+        seed=ns.seed,
+        out=out,
+        n_envs=ns.n_envs,
+        eval_freq=ns.eval_freq,
+        eval_episodes=ns.eval_episodes,
+        residual=ns.residual,
+        residual_scale=ns.residual_scale,
+        checkpoint_freq=ns.checkpoint_freq,
+        checkpoint_dir=ns.checkpoint_dir,
+        tensorboard=ns.tensorboard,
+        progress_bar=not ns.no_progress,
+        name=ns.name,
+        argv=tuple(argv),
     )
 
 

@@ -87,8 +87,26 @@ def read_card(directory: Path) -> dict[str, Any]:
     return card
 
 
+def clone_policy(policy: Any) -> Any:
+    """A fresh copy of an SB3 policy network (constructor parameters + state dict).
+
+    ``copy.deepcopy`` of a policy fails once autograd has touched it; this never does.
+    """
+    import torch
+
+    new = type(policy)(**policy._get_constructor_parameters())
+    with torch.no_grad():
+        new.load_state_dict(policy.state_dict())
+    new.set_training_mode(False)
+    return new
+
+
 class AgentPolicy:
-    """A trained agent behind SB3's ``predict`` protocol (module docstring)."""
+    """A trained agent behind SB3's ``predict`` protocol (module docstring).
+
+    ``model`` is an SB3 policy network (``model.policy`` of an algorithm), so a copy is cheap:
+    the evaluator deep-copies the policy for every episode.
+    """
 
     observation_mode = "task"
 
@@ -137,6 +155,21 @@ class AgentPolicy:
     def __call__(self, observation: np.ndarray) -> np.ndarray:
         return self.predict(observation)[0]
 
+    def __deepcopy__(self, memo: dict[int, Any]) -> AgentPolicy:
+        import copy
+
+        return AgentPolicy(
+            clone_policy(self.model),
+            copy.deepcopy(self.obs_rms, memo),
+            self.clip_obs,
+            self.epsilon,
+            name=self.name,
+            tasks=self.tasks,
+            residual=copy.deepcopy(self.residual),
+            card=self.card,
+            path=self.path,
+        )
+
     def wrap_env(self, env: Any) -> Any:
         """The env the agent acts on: the residual wrapper for a residual agent, else ``env``."""
         if not self.residual:
@@ -144,13 +177,17 @@ class AgentPolicy:
         from .residual import ResidualWrapper
 
         return ResidualWrapper(
-            env, self.residual["baseline"], float(self.residual["scale"]),
+            env,
+            self.residual["baseline"],
+            float(self.residual["scale"]),
             gains=self.residual.get("gains") or None,
         )
 
     def __repr__(self) -> str:
         kind = f"residual {self.residual['baseline']}" if self.residual else "agent"
-        return f"AgentPolicy({self.name!r}, {self.card.get('algo', '?')}, {kind}, tasks={self.tasks})"
+        return (
+            f"AgentPolicy({self.name!r}, {self.card.get('algo', '?')}, {kind}, tasks={self.tasks})"
+        )
 
 
 def _resolve(path_or_name: str | os.PathLike[str]) -> Path:
@@ -181,10 +218,15 @@ def load(path_or_name: str | os.PathLike[str], device: str = "cpu") -> AgentPoli
     if not model_path.is_file():
         raise AgentLoadError(f"{model_path}: missing (the SB3 model of the agent)")
     try:
-        model = _algo_class(card["algo"]).load(str(model_path), device=device)
+        # off-policy models would allocate their replay buffer: a prediction needs none
+        custom = {} if card["algo"] == "ppo" else {"buffer_size": 1}
+        model = _algo_class(card["algo"]).load(
+            str(model_path), device=device, custom_objects=custom
+        )
     except Exception as exc:  # SB3 raises many types for a damaged zip
-        raise AgentLoadError(f"{model_path}: corrupt or incompatible ({type(exc).__name__}: {exc})"
-                             ) from None
+        raise AgentLoadError(
+            f"{model_path}: corrupt or incompatible ({type(exc).__name__}: {exc})"
+        ) from None
     obs_rms, clip_obs, eps = None, 10.0, 1e-8
     norm = card.get("normalize") or {}
     if norm.get("norm_obs"):
@@ -204,7 +246,10 @@ def load(path_or_name: str | os.PathLike[str], device: str = "cpu") -> AgentPoli
                 f"{vn_path}: statistics for {n_obs} observations, the model reads {expected}"
             )
     return AgentPolicy(
-        model, obs_rms, clip_obs, eps,
+        model.policy,
+        obs_rms,
+        clip_obs,
+        eps,
         name=str(card.get("name") or directory.name),
         tasks=(str(card["task"]),),
         residual=card.get("residual"),

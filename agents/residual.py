@@ -45,7 +45,10 @@ class ResidualWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray
     ``scale`` (module docstring)."""
 
     def __init__(
-        self, env: gym.Env[Any, Any], baseline: str = "backstepping", scale: float = 0.3,
+        self,
+        env: gym.Env[Any, Any],
+        baseline: str = "backstepping",
+        scale: float = 0.3,
         gains: dict[str, Any] | None = None,
     ) -> None:
         super().__init__(env)

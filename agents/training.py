@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from .load import CARD_FORMAT, AgentPolicy
+from .load import CARD_FORMAT, AgentPolicy, clone_policy
 
 __all__ = [
     "TrainArgs",
@@ -242,9 +242,7 @@ def _jsonable(x: Any) -> Any:
 
 
 # -- env construction -------------------------------------------------------------------------
-def make_env_fn(
-    env_id: str, env_kwargs: Mapping[str, Any], residual: ResidualConfig | None
-) -> Any:
+def make_env_fn(env_id: str, env_kwargs: Mapping[str, Any], residual: ResidualConfig | None) -> Any:
     """A thunk for one training env (a ``Monitor``-wrapped ``gym.make``, residual if asked)."""
 
     def thunk() -> Any:
@@ -279,7 +277,9 @@ def _policy_kwargs(pk: Mapping[str, Any] | None) -> dict[str, Any]:
     if isinstance(act, str):
         acts = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU, "elu": torch.nn.ELU}
         if act not in acts:
-            raise ValueError(f"policy_kwargs.activation_fn must be one of {sorted(acts)}, got {act!r}")
+            raise ValueError(
+                f"policy_kwargs.activation_fn must be one of {sorted(acts)}, got {act!r}"
+            )
         out["activation_fn"] = acts[act]
     return out
 
@@ -304,16 +304,21 @@ def build_model(cfg: AgentConfig, venv: Any, seed: int, tensorboard_log: str | N
         hp["action_noise"] = NormalActionNoise(np.zeros(n), sigma * np.ones(n))
     cls = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[cfg.algo]
     try:
-        return cls("MlpPolicy", venv, seed=seed, verbose=0, device="cpu",
-                   tensorboard_log=tensorboard_log, **hp)
+        return cls(
+            "MlpPolicy",
+            venv,
+            seed=seed,
+            verbose=0,
+            device="cpu",
+            tensorboard_log=tensorboard_log,
+            **hp,
+        )
     except TypeError as exc:
         raise TypeError(f"{cfg.algo} hyperparams: {exc}") from None
 
 
 # -- evaluation -----------------------------------------------------------------------------
-def snapshot_policy(
-    model: Any, venv: Any, cfg: AgentConfig, task: str, name: str
-) -> AgentPolicy:
+def snapshot_policy(model: Any, venv: Any, cfg: AgentConfig, task: str, name: str) -> AgentPolicy:
     """The current policy as a standalone :class:`AgentPolicy` (a copy of the network and of
     the normalisation statistics: cheap to deep-copy, as the evaluator does per episode)."""
     obs_rms, clip_obs, eps = None, 10.0, 1e-8
@@ -322,13 +327,28 @@ def snapshot_policy(
         clip_obs, eps = float(venv.clip_obs), float(venv.epsilon)
     residual = None if cfg.residual is None else dataclasses.asdict(cfg.residual)
     return AgentPolicy(
-        copy.deepcopy(model.policy), obs_rms, clip_obs, eps,
-        name=name, tasks=(task,), residual=residual,
+        clone_policy(model.policy),
+        obs_rms,
+        clip_obs,
+        eps,
+        name=name,
+        tasks=(task,),
+        residual=residual,
     )
 
 
-_SUMMARY_KEYS = ("rmse_pos_ss", "rmse_pos", "max_pos", "rmse_heading", "torque_rate", "effort",
-                 "saturation", "peak_slip", "success", "failed")
+_SUMMARY_KEYS = (
+    "rmse_pos_ss",
+    "rmse_pos",
+    "max_pos",
+    "rmse_heading",
+    "torque_rate",
+    "effort",
+    "saturation",
+    "peak_slip",
+    "success",
+    "failed",
+)
 
 
 def evaluate_scenarios(
@@ -341,19 +361,33 @@ def evaluate_scenarios(
     for name, over in ev.scenarios.items():
         kw = _merge(train_kwargs, over or {})
         kw = {k: v for k, v in kw.items() if v is not None or k != "randomize"}
-        res = evaluate(policy, env_id, kw, episodes=ev.episodes, seed=ev.seed, n_jobs=1,
-                       keep_series=False, scenario=name)
+        res = evaluate(
+            policy,
+            env_id,
+            kw,
+            episodes=ev.episodes,
+            seed=ev.seed,
+            n_jobs=1,
+            keep_series=False,
+            scenario=name,
+        )
         rows = res.metrics()
-        row = {k: float(np.mean([r[k] for r in rows])) if rows else math.nan
-               for k in _SUMMARY_KEYS}
+        row = {k: float(np.mean([r[k] for r in rows])) if rows else math.nan for k in _SUMMARY_KEYS}
         row["episodes"] = float(len(rows))
         out[name] = row
     return out
 
 
 def _make_callbacks(
-    model: Any, venv: Any, cfg: AgentConfig, args: TrainArgs, env_id: str,
-    env_kwargs: Mapping[str, Any], task: str, out: Path, history: list[dict[str, Any]],
+    model: Any,
+    venv: Any,
+    cfg: AgentConfig,
+    args: TrainArgs,
+    env_id: str,
+    env_kwargs: Mapping[str, Any],
+    task: str,
+    out: Path,
+    history: list[dict[str, Any]],
 ) -> list[Any]:
     from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
@@ -384,8 +418,10 @@ def _make_callbacks(
         ckdir = Path(args.checkpoint_dir) if args.checkpoint_dir else out / "checkpoints"
         callbacks.append(
             CheckpointCallback(
-                save_freq=max(cfg.checkpoint_freq // n_envs, 1), save_path=str(ckdir),
-                name_prefix="model", save_vecnormalize=cfg.normalize.enabled,
+                save_freq=max(cfg.checkpoint_freq // n_envs, 1),
+                save_path=str(ckdir),
+                name_prefix="model",
+                save_vecnormalize=cfg.normalize.enabled,
             )
         )
     return callbacks
@@ -410,7 +446,9 @@ def versions() -> dict[str, str]:
 
 
 def plot_learning_curve(
-    path: Path, monitor_rows: Sequence[tuple[int, float]], history: Sequence[dict[str, Any]],
+    path: Path,
+    monitor_rows: Sequence[tuple[int, float]],
+    history: Sequence[dict[str, Any]],
     title: str,
 ) -> None:
     """Episode return against timesteps, and the evaluation's steady-state error."""
@@ -427,7 +465,7 @@ def plot_learning_curve(
         k = max(1, len(r) // 30)
         if len(r) >= k:
             smooth = np.convolve(r, np.ones(k) / k, mode="valid")
-            axes[0].plot(t[k - 1:], smooth, color="C0")
+            axes[0].plot(t[k - 1 :], smooth, color="C0")
     axes[0].set_xlabel("env steps")
     axes[0].set_ylabel("training episode return")
     if history:
@@ -497,8 +535,9 @@ def train(args: TrainArgs) -> Path:
     tb = str(out / "tb") if args.tensorboard else None
 
     set_random_seed(args.seed)
-    venv: Any = DummyVecEnv([make_env_fn(args.env, env_kwargs, cfg.residual)
-                             for _ in range(cfg.n_envs)])
+    venv: Any = DummyVecEnv(
+        [make_env_fn(args.env, env_kwargs, cfg.residual) for _ in range(cfg.n_envs)]
+    )
     randomize = None
     try:
         randomize = venv.envs[0].unwrapped.randomize
@@ -507,16 +546,21 @@ def train(args: TrainArgs) -> Path:
     gamma = float(cfg.hyperparams.get("gamma", 0.99))
     nz = cfg.normalize
     if nz.enabled:
-        venv = VecNormalize(venv, norm_obs=nz.norm_obs, norm_reward=nz.norm_reward,
-                            clip_obs=nz.clip_obs, clip_reward=nz.clip_reward, gamma=gamma)
+        venv = VecNormalize(
+            venv,
+            norm_obs=nz.norm_obs,
+            norm_reward=nz.norm_reward,
+            clip_obs=nz.clip_obs,
+            clip_reward=nz.clip_reward,
+            gamma=gamma,
+        )
     model = build_model(cfg, venv, args.seed, tb)
     history: list[dict[str, Any]] = []
     callbacks = _make_callbacks(model, venv, cfg, args, args.env, env_kwargs, task, out, history)
 
-    t0 = time.perf_counter()
-    model.learn(total_timesteps=cfg.timesteps, callback=callbacks,
-                progress_bar=args.progress_bar)
-    wall = time.perf_counter() - t0
+    t0, c0 = time.perf_counter(), time.process_time()
+    model.learn(total_timesteps=cfg.timesteps, callback=callbacks, progress_bar=args.progress_bar)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
 
     model.save(str(out / "model.zip"))
     if nz.enabled:
@@ -528,8 +572,7 @@ def train(args: TrainArgs) -> Path:
     pol = snapshot_policy(model, venv, cfg, task, name)
     final = evaluate_scenarios(pol, args.env, env_kwargs, cfg.eval)
     history.append({"timesteps": int(model.num_timesteps), "metrics": final})
-    compare = {b: evaluate_scenarios(b, args.env, env_kwargs, cfg.eval)
-               for b in cfg.eval.baselines}
+    compare = {b: evaluate_scenarios(b, args.env, env_kwargs, cfg.eval) for b in cfg.eval.baselines}
     eval_wall = time.perf_counter() - t1
 
     argv = list(args.argv) if args.argv is not None else sys.argv[1:]
@@ -547,6 +590,7 @@ def train(args: TrainArgs) -> Path:
         "timesteps": int(model.num_timesteps),
         "n_envs": cfg.n_envs,
         "wall_time_s": round(wall, 1),
+        "cpu_time_s": round(cpu, 1),  # this process's CPU time (the envs run in-process)
         "steps_per_second": round(model.num_timesteps / max(wall, 1e-9), 1),
         "eval_wall_time_s": round(eval_wall, 1),
         "torch_threads": torch.get_num_threads(),
@@ -561,8 +605,12 @@ def train(args: TrainArgs) -> Path:
         "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
     (out / "card.json").write_text(json.dumps(card, indent=2) + "\n")
-    plot_learning_curve(out / "learning_curve.png", monitor_rows, history,
-                        f"{name}: {cfg.algo} on {args.env}, seed {args.seed}")
+    plot_learning_curve(
+        out / "learning_curve.png",
+        monitor_rows,
+        history,
+        f"{name}: {cfg.algo} on {args.env}, seed {args.seed}",
+    )
     venv.close()
     return out
 
@@ -573,8 +621,9 @@ def _monitor_rows(venv: Any, n_envs: int) -> list[tuple[int, float]]:
     eps: list[tuple[float, int, float]] = []
     for env in base.envs:
         t_end = 0.0
-        for r, ln, t in zip(env.get_episode_rewards(), env.get_episode_lengths(),
-                            env.get_episode_times()):
+        for r, ln, t in zip(
+            env.get_episode_rewards(), env.get_episode_lengths(), env.get_episode_times()
+        ):
             t_end = t
             eps.append((t_end, int(ln), float(r)))
     eps.sort()

@@ -42,7 +42,9 @@ from .kanayama import (
     Measured,
     check_positive_gains,
     kinematic_errors,
+    lib,
     read_measurement,
+    torque_rows,
     velocity_command,
     velocity_command_rate,
 )
@@ -71,7 +73,7 @@ class BacksteppingGains:
 
 def command_and_rate(
     z: Measured, g: Any, vr: Any = None, wr: Any = None, dvr: Any = None, dwr: Any = None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[Any, Any, Any, Any]:
     """``(v_c, ω_c, v̇_c, ω̇_c)`` of Kanayama's law (001 eqs. 21-22) for the measurement ``z``.
 
     The reference velocities default to the measurement's; the stabilization law passes those of
@@ -81,9 +83,10 @@ def command_and_rate(
     wr = z.wr if wr is None else wr
     dvr = z.dvr if dvr is None else dvr
     dwr = z.dwr if dwr is None else dwr
+    m = lib(z.x)
     e1, e2, e3 = kinematic_errors(z)
-    vc, wc = velocity_command(e1, e2, e3, vr, wr, g, np)
-    dvc, dwc = velocity_command_rate(e1, e2, e3, z.v, z.w, vr, wr, dvr, dwr, g, np)
+    vc, wc = velocity_command(e1, e2, e3, vr, wr, g, m)
+    dvc, dwc = velocity_command_rate(e1, e2, e3, z.v, z.w, vr, wr, dvr, dwr, g, m)
     return vc, wc, dvc, dwc
 
 
@@ -99,7 +102,7 @@ def backstepping_law(
 ) -> tuple[Any, Any]:
     """τ = B̄⁻¹ [M̄ u + C(ν) ν + F(ν)] with the robot ``p`` the controller believes (001 eq. 15)."""
     ud, wd = acceleration_command(vc, wc, dvc, dwc, v, w, k4)
-    return inverse_dynamics(v, w, ud, wd, p, 0.0, 0.0, np)
+    return inverse_dynamics(v, w, ud, wd, p, 0.0, 0.0, lib(v))
 
 
 @register_baseline("backstepping")
@@ -119,4 +122,4 @@ class Backstepping(Baseline):
         z = read_measurement(self, obs)
         vc, wc, dvc, dwc = command_and_rate(z, self.gains)
         tau_r, tau_l = backstepping_law(z.v, z.w, vc, wc, dvc, dwc, self.gains.k4, self.nominal)
-        return np.stack([tau_r, tau_l], axis=-1)
+        return torque_rows(tau_r, tau_l)

@@ -123,7 +123,9 @@ class DongXuGains:
         o = "DongXuGains"
         for name in ("k0", "k1", "k2", "k3", "a_min"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if isinstance(v, bool) or not (
+                isinstance(v, (int, float)) and math.isfinite(v) and v > 0
+            ):
                 raise ValueError(f"{o}.{name} must be a finite number > 0, got {v!r}")
         object.__setattr__(self, "kp", _pair(o, "kp", self.kp))
         object.__setattr__(self, "gamma", _pair(o, "gamma", self.gamma))
@@ -173,9 +175,7 @@ def chained_dynamics(
     return (m12 * x2 + inertia, m12, m12, mass + 0.0 * x2), (m12 * dx2, mass * dx2)
 
 
-def regressor(
-    x2: Any, dx2: Any, xi1: Any, xi2: Any, dxi1: Any, dxi2: Any
-) -> tuple[Any, Any, Any]:
+def regressor(x2: Any, dx2: Any, xi1: Any, xi2: Any, dxi1: Any, dxi2: Any) -> tuple[Any, Any, Any]:
     """The nonzero entries ``(Y11, Y12, Y21)`` of ``Y2(x, ẋ, ξ, ξ̇)`` (``Y22 = 0``), with
     ``M2 ξ̇ + C2 ξ = Y2 a`` (000 Property 4)::
 
@@ -212,7 +212,16 @@ class ChainedErrors(NamedTuple):
 
 
 def chained_errors(
-    x: Any, y: Any, th: Any, v: Any, w: Any, xr: Any, yr: Any, thr: Any, vr: Any, wr: Any,
+    x: Any,
+    y: Any,
+    th: Any,
+    v: Any,
+    w: Any,
+    xr: Any,
+    yr: Any,
+    thr: Any,
+    vr: Any,
+    wr: Any,
     k2: float,
 ) -> ChainedErrors:
     """``x, u, z, w, y = x − z`` and ``e = y − α`` (000 eqs. 7, 12, 15; ``y1`` wrapped)."""
@@ -249,8 +258,23 @@ def internal_reference(
 
 
 def dong_xu_law(
-    x: Any, y: Any, th: Any, v: Any, w: Any, xr: Any, yr: Any, thr: Any, vr: Any, wr: Any,
-    dvr: Any, dwr: Any, ddwr: Any, a_hat: np.ndarray, p: Any, g: DongXuGains, r: float,
+    x: Any,
+    y: Any,
+    th: Any,
+    v: Any,
+    w: Any,
+    xr: Any,
+    yr: Any,
+    thr: Any,
+    vr: Any,
+    wr: Any,
+    dvr: Any,
+    dwr: Any,
+    ddwr: Any,
+    a_hat: np.ndarray,
+    p: Any,
+    g: DongXuGains,
+    r: float,
     half: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Torques ``(n, 2)`` and the rates ``(dâ/dt (n, 2), ṗ (n,))`` of Theorem 1 (eqs. 16-18).
@@ -301,10 +325,23 @@ class DongXuAdaptive(Baseline):
         col = self.col
         nom = self.nominal
         tau, da, dp = dong_xu_law(
-            col(obs, "x"), col(obs, "y"), col(obs, "theta"), col(obs, "v"), col(obs, "omega"),
-            col(obs, "ref_x"), col(obs, "ref_y"), col(obs, "ref_theta"), col(obs, "ref_v"),
-            col(obs, "ref_omega"), col(obs, "ref_dv"), col(obs, "ref_domega"),
-            col(obs, "ref_ddomega"), st["a_hat"], st["p"], self.gains, nom.wheel_radius,
+            col(obs, "x"),
+            col(obs, "y"),
+            col(obs, "theta"),
+            col(obs, "v"),
+            col(obs, "omega"),
+            col(obs, "ref_x"),
+            col(obs, "ref_y"),
+            col(obs, "ref_theta"),
+            col(obs, "ref_v"),
+            col(obs, "ref_omega"),
+            col(obs, "ref_dv"),
+            col(obs, "ref_domega"),
+            col(obs, "ref_ddomega"),
+            st["a_hat"],
+            st["p"],
+            self.gains,
+            nom.wheel_radius,
             nom.half_track,
         )
         a_new = st["a_hat"] + self.dt * da

@@ -65,6 +65,7 @@ __all__ = [
     "WheelPIGains",
     "Measured",
     "read_measurement",
+    "lib",
     "error_rates",
     "velocity_command",
     "velocity_command_rate",
@@ -74,6 +75,7 @@ __all__ = [
     "pi_step",
     "kinematic_errors",
     "wheel_pi_law",
+    "torque_rows",
     "KinematicPVT",
     "KinematicPI",
 ]
@@ -121,23 +123,27 @@ class WheelPIGains:
 
 # -- measurement decoding ---------------------------------------------------------------------
 class Measured(NamedTuple):
-    """The fields of the ``"measurement"`` observation the tracking laws read (``(n,)`` each)."""
+    """The fields of the ``"measurement"`` observation the tracking laws read.
 
-    t: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    theta: np.ndarray
-    v: np.ndarray
-    w: np.ndarray
-    om_r: np.ndarray
-    om_l: np.ndarray
-    xr: np.ndarray
-    yr: np.ndarray
-    thr: np.ndarray
-    vr: np.ndarray
-    wr: np.ndarray
-    dvr: np.ndarray
-    dwr: np.ndarray
+    Each field is a ``(n,)`` array, or a float when the batch has one row (the scalar fast path:
+    the same formulas run with ``m = math``; :func:`lib` picks the library).
+    """
+
+    t: Any
+    x: Any
+    y: Any
+    theta: Any
+    v: Any
+    w: Any
+    om_r: Any
+    om_l: Any
+    xr: Any
+    yr: Any
+    thr: Any
+    vr: Any
+    wr: Any
+    dvr: Any
+    dwr: Any
 
 
 _FIELDS = (
@@ -147,8 +153,24 @@ _FIELDS = (
 
 
 def read_measurement(b: Baseline, obs: np.ndarray) -> Measured:
-    """Decode a batched measurement observation into :class:`Measured` columns."""
-    return Measured(*(b.col(obs, name) for name in _FIELDS))
+    """Decode a batched measurement observation ``(n, d)`` into :class:`Measured`.
+
+    One row gives floats (scalar fast path), several rows ``(n,)`` arrays.
+    """
+    idx = b.__dict__.get("_measured_idx")
+    if idx is None:
+        for name in _FIELDS:
+            b.col(obs[:1], name)  # a clear KeyError for a field the env does not publish
+        idx = np.array([b._index[name] for name in _FIELDS])
+        b.__dict__["_measured_idx"] = idx
+    if obs.shape[0] == 1:
+        return Measured(*obs[0, idx].tolist())
+    return Measured(*obs[:, idx].T)
+
+
+def lib(a: Any) -> ModuleType:
+    """``math`` for floats (the scalar fast path), ``numpy`` for arrays."""
+    return math if isinstance(a, float) else np
 
 
 # -- the kinematic law ------------------------------------------------------------------------
@@ -219,26 +241,32 @@ def pi_gains(g: WheelPIGains, p: RobotParams) -> tuple[float, float]:
     return kp, ki
 
 
-def pi_step(
-    err: np.ndarray, integ: np.ndarray, kp: float, ki: float, dt: float, limit: Any
-) -> tuple[np.ndarray, np.ndarray]:
+def pi_step(err: Any, integ: Any, kp: float, ki: float, dt: float, limit: Any) -> tuple[Any, Any]:
     """One step of ``τ = K_p e + K_i ∫ e dt`` with clamping anti-windup at ``±limit``.
 
     The integral advances by ``e dt`` unless the candidate torque is beyond the limit *and* the
-    error would push it further out (conditional integration). Returns the saturated torque and
-    the new integral (arrays of any matching shape).
+    error pushes it further out (conditional integration). Returns the saturated torque and the
+    new integral. Written with arithmetic masks only, so floats and arrays of any matching shape
+    run the same lines.
     """
     cand = integ + err * dt
     tau_c = kp * err + ki * cand
-    windup = (np.abs(tau_c) > limit) & (np.sign(err) == np.sign(tau_c))
-    new = np.where(windup, integ, cand)
-    return np.clip(kp * err + ki * new, -limit, limit), new
+    windup = (abs(tau_c) > limit) * (err * tau_c > 0)  # 1 where integrating would wind up
+    new = cand - windup * (err * dt)
+    tau = kp * err + ki * new
+    tau = tau - (tau > limit) * (tau - limit) - (tau < -limit) * (tau + limit)  # saturate
+    return tau, new
 
 
 # -- baselines --------------------------------------------------------------------------------
-def kinematic_errors(meas: Measured) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def torque_rows(tau_r: Any, tau_l: Any) -> np.ndarray:
+    """Torques ``(n, 2)`` from per-wheel floats (one row) or ``(n,)`` arrays."""
+    return np.array([tau_r, tau_l], dtype=float).T.reshape(-1, 2)
+
+
+def kinematic_errors(z: Measured) -> tuple[Any, Any, Any]:
     """``(e1, e2, e3)`` of the measurement (001 eq. 19, via :func:`nh_envs.tasks.tracking_errors`)."""
-    return tracking_errors(meas.x, meas.y, meas.theta, meas.xr, meas.yr, meas.thr, np)
+    return tracking_errors(z.x, z.y, z.theta, z.xr, z.yr, z.thr, lib(z.x))
 
 
 def wheel_pi_law(
@@ -258,10 +286,13 @@ def wheel_pi_law(
     ``integral`` is ``(n, 2)``. Returns torques ``(n, 2)`` [N m] and the new integral.
     """
     e1, e2, e3 = kinematic_errors(z)
-    vc, wc = velocity_command(e1, e2, e3, z.vr, z.wr, g, np)
+    vc, wc = velocity_command(e1, e2, e3, z.vr, z.wr, g, lib(z.x))
     om_rc, om_lc = wheel_speed_command(vc, wc, r, b)
-    err = np.stack([om_rc - z.om_r, om_lc - z.om_l], axis=-1)
-    return pi_step(err, integral, kp, ki, dt, limit)
+    i_r, i_l = (float(integral[0, 0]), float(integral[0, 1])) if integral.shape[0] == 1 else (
+        integral[:, 0], integral[:, 1])  # fmt: skip
+    tau_r, i_r = pi_step(om_rc - z.om_r, i_r, kp, ki, dt, limit)
+    tau_l, i_l = pi_step(om_lc - z.om_l, i_l, kp, ki, dt, limit)
+    return torque_rows(tau_r, tau_l), torque_rows(i_r, i_l)
 
 
 @register_baseline("kinematic_pvt")
@@ -279,12 +310,13 @@ class KinematicPVT(Baseline):
 
     def act(self, obs: np.ndarray, st: dict[str, np.ndarray]) -> np.ndarray:
         z = read_measurement(self, obs)
+        m = lib(z.x)
         e1, e2, e3 = kinematic_errors(z)
         dvc, dwc = velocity_command_rate(
-            e1, e2, e3, z.v, z.w, z.vr, z.wr, z.dvr, z.dwr, self.gains, np
+            e1, e2, e3, z.v, z.w, z.vr, z.wr, z.dvr, z.dwr, self.gains, m
         )
-        tau_r, tau_l = inverse_dynamics(z.v, z.w, dvc, dwc, self.nominal, 0.0, 0.0, np)
-        return np.stack([tau_r, tau_l], axis=-1)
+        tau_r, tau_l = inverse_dynamics(z.v, z.w, dvc, dwc, self.nominal, 0.0, 0.0, m)
+        return torque_rows(tau_r, tau_l)
 
 
 @register_baseline("kinematic_pi")
@@ -310,7 +342,14 @@ class KinematicPI(Baseline):
         z = read_measurement(self, obs)
         p = self.nominal
         tau, st["integral"] = wheel_pi_law(
-            z, st["integral"], self.gains, p.wheel_radius, p.half_track, self.kp, self.ki,
-            self.dt, p.torque_limit,
+            z,
+            st["integral"],
+            self.gains,
+            p.wheel_radius,
+            p.half_track,
+            self.kp,
+            self.ki,
+            self.dt,
+            p.torque_limit,
         )
         return tau

@@ -26,7 +26,7 @@ Glossary
     ``K_z``                         robustifying gain
     ``B̄``                           input matrix ``(1/r)[[1, 1], [b, −b]]``
 
-Law (per env; batched over envs with ``einsum``)::
+Law (per env; batched over envs with stacked matrix products)::
 
     τ̄ = Ŵᵀ σ(V̂ᵀ x) + K4 e_c − γ,   γ = −K_z (‖Ẑ‖_F + Z_M) e_c          (001 eqs. 50, 52)
     τ  = B̄⁻¹ τ̄                                                         (001 eq. 12, τ̄ = B̄ τ)
@@ -44,11 +44,14 @@ needed to turn the generalised force ``τ̄`` into wheel torques). Mass, inertia
 offset and friction are learned online; the disturbance is fought by ``K4`` and ``γ``.
 
 Gains: 001 §5.2 gives ``k = (10, 5, 4)``, ``K4 = diag(25, 25)``, ``Nh = 10``, sigmoid,
-``F = G = diag(10, 10)``, ``κ = 0.1``. ``K_z`` and ``Z_M`` are not given (*chosen*):
-``Z_M = 20`` (the friction force the network must learn on the Fierro-Lewis line is ≈ 12 N
-through output weights of that order, so ideal weights of norm ≈ 20) and ``K_z = 1.25``, which
-makes the robustifying gain ``K_z (‖Ẑ‖_F + Z_M)`` start at ≈ 28 (controllers.md: a plain
-``K_z = 25`` gives the paper's ordering with margin) and grow only as the weights grow.
+``F = G = diag(10, 10)``, ``κ = 0.1``. ``K_z`` and ``Z_M`` are not given (*chosen* once, for
+every experiment): ``Z_M = 20``, the order of the weight norm the tuning reaches on the
+Fierro-Lewis line (``tests/test_baselines_fierro.py::test_nn_weights_stay_bounded``: ‖Ẑ‖_F peaks
+near 38 and ends near 11), and ``K_z = 1.25``, so that the robustifying gain
+``K_z (‖Ẑ‖_F + Z_M)`` starts at ≈ 28 with ``‖V̂(0)‖_F ≈ 0.3 √70 ≈ 2.5`` (controllers.md: a plain
+``γ = −25 e_c`` gives the paper's ordering with margin) and grows only with the weights, staying
+far below the explicit-Euler limit of the velocity loop at dt = 0.02 s
+(``dt (k4 + gain) / M̄₂₂ < 2``, i.e. a gain below ≈ 475 for ``fierro_lewis``).
 ``σ_V = 0.3`` (controllers.md).
 """
 
@@ -61,7 +64,7 @@ import numpy as np
 
 from .backstepping import command_and_rate
 from .base import Baseline, register_baseline
-from .kanayama import check_positive_gains, read_measurement
+from .kanayama import check_positive_gains, read_measurement, torque_rows
 
 __all__ = [
     "NNGains",
@@ -102,41 +105,51 @@ class NNGains:
 
 
 def network_inputs(v: Any, w: Any, vc: Any, wc: Any, dvc: Any, dwc: Any) -> np.ndarray:
-    """``x = [1, v, ω, v_c, ω_c, v̇_c, ω̇_c]`` rows ``(n, 7)`` (001 eq. 46 plus the threshold 1)."""
-    return np.stack([np.ones_like(v), v, w, vc, wc, dvc, dwc], axis=-1)
+    """``x = [1, v, ω, v_c, ω_c, v̇_c, ω̇_c]`` rows ``(n, 7)`` (001 eq. 46 plus the threshold 1).
+
+    Floats (one env) or ``(n,)`` arrays.
+    """
+    return np.array([1.0 + 0.0 * v, v, w, vc, wc, dvc, dwc], dtype=float).T.reshape(-1, N_INPUTS)
 
 
-def initial_weights(
-    n: int, g: NNGains, rng: np.random.Generator
-) -> tuple[np.ndarray, np.ndarray]:
+def initial_weights(n: int, g: NNGains, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """``Ŵ(0) = 0`` ``(n, Nh+1, 2)`` and ``V̂(0) ~ N(0, σ_V²)`` ``(n, 7, Nh)``."""
     w0 = np.zeros((n, g.n_hidden + 1, 2))
     v0 = rng.normal(0.0, g.v_init_std, size=(n, N_INPUTS, g.n_hidden))
     return w0, v0
 
 
-def nn_forward(x: np.ndarray, wh: np.ndarray, vh: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``f̂ = Ŵᵀ σ̂`` ``(n, 2)`` and the hidden sigmoid ``σ(V̂ᵀx)`` ``(n, Nh)`` (001 eqs. 37, 39)."""
-    s = 0.5 + 0.5 * np.tanh(0.5 * np.einsum("ni,nij->nj", x, vh))  # σ(z), overflow-free
-    f_hat = wh[:, 0, :] + np.einsum("nk,nkj->nj", s, wh[:, 1:, :])
-    return f_hat, s
+def nn_forward(
+    x: np.ndarray, wh: np.ndarray, vh: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``f̂ = Ŵᵀ σ̂`` ``(n, 2)``, the hidden sigmoid ``s = σ(V̂ᵀx)`` and ``V̂ᵀx`` ``(n, Nh)``
+    (001 eqs. 37, 39; batched matrix products over the envs)."""
+    z = (x[:, None, :] @ vh)[:, 0, :]  # V̂ᵀ x
+    s = 0.5 + 0.5 * np.tanh(0.5 * z)  # σ(z) = 1/(1 + e^−z), overflow-free
+    f_hat = wh[:, 0, :] + (s[:, None, :] @ wh[:, 1:, :])[:, 0, :]
+    return f_hat, s, z
 
 
 def nn_weight_rates(
-    x: np.ndarray, s: np.ndarray, ec: np.ndarray, wh: np.ndarray, vh: np.ndarray, g: NNGains
+    x: np.ndarray,
+    s: np.ndarray,
+    z: np.ndarray,
+    ec: np.ndarray,
+    wh: np.ndarray,
+    vh: np.ndarray,
+    g: NNGains,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``(dŴ/dt, dV̂/dt)`` of 001 eqs. 53a-b, batched.
+    """``(dŴ/dt, dV̂/dt)`` of 001 eqs. 53a-b, batched (``s = σ(z)``, ``z = V̂ᵀx``).
 
-    With ``σ̂ = [1, s]`` and ``σ̂' = [0; diag(s(1−s))]``: ``σ̂' V̂ᵀx = [0, s(1−s) ⊙ V̂ᵀx]`` and
+    With ``σ̂ = [1, s]`` and ``σ̂' = [0; diag(s(1−s))]``: ``σ̂' V̂ᵀx = [0, s(1−s) ⊙ z]`` and
     ``σ̂'ᵀ Ŵ e_c = s(1−s) ⊙ (Ŵ[1:] e_c)``.
     """
     ds = s * (1.0 - s)
-    z = np.einsum("ni,nij->nj", x, vh)
-    norm_ec = np.sqrt(np.sum(ec * ec, axis=-1))[:, None, None]
+    decay = (g.kappa * np.hypot(ec[:, 0], ec[:, 1]))[:, None, None]  # κ ‖e_c‖
     hidden = np.concatenate([np.ones((s.shape[0], 1)), s - ds * z], axis=-1)  # σ̂ − σ̂'V̂ᵀx
-    dw = g.f_rate * (hidden[:, :, None] * ec[:, None, :] - g.kappa * norm_ec * wh)
-    back = ds * np.einsum("nkj,nj->nk", wh[:, 1:, :], ec)  # σ̂'ᵀ Ŵ e_c
-    dv = g.g_rate * (x[:, :, None] * back[:, None, :] - g.kappa * norm_ec * vh)
+    dw = g.f_rate * (hidden[:, :, None] * ec[:, None, :] - decay * wh)
+    back = ds * (wh[:, 1:, :] @ ec[:, :, None])[:, :, 0]  # σ̂'ᵀ Ŵ e_c
+    dv = g.g_rate * (x[:, :, None] * back[:, None, :] - decay * vh)
     return dw, dv
 
 
@@ -144,11 +157,11 @@ def nn_control(
     x: np.ndarray, ec: np.ndarray, wh: np.ndarray, vh: np.ndarray, g: NNGains, dt: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One control step: ``τ̄`` ``(n, 2)`` (001 eqs. 50, 52) and the Euler-updated weights."""
-    f_hat, s = nn_forward(x, wh, vh)
-    z_norm = np.sqrt(np.sum(wh * wh, axis=(1, 2)) + np.sum(vh * vh, axis=(1, 2)))  # ‖Ẑ‖_F
+    f_hat, s, z = nn_forward(x, wh, vh)
+    z_norm = np.sqrt((wh * wh).sum(axis=(1, 2)) + (vh * vh).sum(axis=(1, 2)))  # ‖Ẑ‖_F
     gamma = -g.kz * (z_norm + g.z_m)[:, None] * ec
     tau_bar = f_hat + g.k4 * ec - gamma
-    dw, dv = nn_weight_rates(x, s, ec, wh, vh, g)
+    dw, dv = nn_weight_rates(x, s, z, ec, wh, vh, g)
     return tau_bar, wh + dt * dw, vh + dt * dv
 
 
@@ -175,10 +188,10 @@ class NNBackstepping(Baseline):
         z = read_measurement(self, obs)
         vc, wc, dvc, dwc = command_and_rate(z, self.gains)
         x = network_inputs(z.v, z.w, vc, wc, dvc, dwc)
-        ec = np.stack([vc - z.v, wc - z.w], axis=-1)
+        ec = torque_rows(vc - z.v, wc - z.w)  # e_c = ν_c − ν, rows (n, 2)
         tau_bar, st["W"], st["V"] = nn_control(x, ec, st["W"], st["V"], self.gains, self.dt)
         p = self.nominal
         tau_r, tau_l = generalized_to_wheel(
             tau_bar[:, 0], tau_bar[:, 1], p.wheel_radius, p.half_track
         )
-        return np.stack([tau_r, tau_l], axis=-1)
+        return torque_rows(tau_r, tau_l)

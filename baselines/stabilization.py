@@ -29,9 +29,15 @@ period, ``x_r ← x_r + v_r dt``, from ``x_r(0) = 0`` (the cart starts at the ta
 (001 §5.2): practical stabilization, a small neighbourhood of the target, with forward and
 backward manoeuvres.
 
-Gains: 001 §5.2, ``k = (10, 5, 4)``, ``K4 = diag(25, 25)``, ``k5 = 1``, NN as in §4.3. Chosen:
-``g = "switched"`` (eq. 54, the law 001 §5.2 proposes for acceptable closed-loop performance)
-with ``ε1 = 0.02`` (module test: the robot settles inside the 5 cm / 5° ball).
+Gains: 001 §5.2, ``k = (10, 5, 4)``, ``K4 = diag(25, 25)``, ``k5 = 1``, NN as in §4.3 (with
+:mod:`baselines.nn_backstepping`'s ``K_z``, ``Z_M``). Chosen: ``g = "quadratic"`` (eq. 42). The
+switched law of eq. 54 is available, but as extracted (a unit excitation ``sin t`` until
+``‖e‖ < ε1``) it keeps the cart swinging and the robot never enters a small ball
+(``tests/test_baselines_fierro.py::test_parking_switched_excitation_stays_outside_a_small_ball``),
+while eq. 42's excitation fades with the error: from (−1, 1, 0) the robot settles inside
+5 cm / 5° by ≈ 10 s with both variants (``test_fierro_parking_settles_in_a_small_ball``).
+Once ``v_r → 0`` the ``e2`` feedback ``k2 v_r e2`` vanishes, so the robot stops at a small
+residual error instead of converging: practical, not asymptotic, stabilization (001 §5.2).
 """
 
 from __future__ import annotations
@@ -45,7 +51,14 @@ from nh_envs.tasks import to_body_frame, tracking_errors, wrap_angle
 
 from .backstepping import backstepping_law, command_and_rate
 from .base import Baseline, register_baseline
-from .kanayama import Measured, check_positive_gains, error_rates, read_measurement
+from .kanayama import (
+    Measured,
+    check_positive_gains,
+    error_rates,
+    lib,
+    read_measurement,
+    torque_rows,
+)
 from .nn_backstepping import (
     NNGains,
     generalized_to_wheel,
@@ -72,7 +85,7 @@ class StabilizationGains:
 
     variant: str = "nn"  # "nn" (001 §5.2) or "backstepping" (001 §3 law on the cart)
     g_function: str = "quadratic"  # "quadratic" (eq. 42) or "switched" (eq. 54)
-    eps1: float = 0.02  # ε1 of eq. 54, radius in the mixed norm ‖e‖ (chosen)
+    eps1: float = 0.02  # ε1 of eq. 54 (switched only), radius in the mixed norm ‖e‖
     k1: float = 10.0  # [1/s]
     k2: float = 5.0  # [1/m^2]
     k3: float = 4.0  # [1/m]
@@ -107,41 +120,36 @@ class StabilizationGains:
         )  # fmt: skip
 
 
-def target_frame(z: Measured) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def target_frame(z: Measured) -> tuple[Any, Any, Any]:
     """The robot pose in the frame of the target ``(ref_x, ref_y, ref_theta)``."""
-    xp, yp = to_body_frame(z.x - z.xr, z.y - z.yr, z.thr, np)
-    return xp, yp, wrap_angle(z.theta - z.thr, np)
+    m = lib(z.x)
+    xp, yp = to_body_frame(z.x - z.xr, z.y - z.yr, z.thr, m)
+    return xp, yp, wrap_angle(z.theta - z.thr, m)
 
 
 def cart_speed(
-    xr: np.ndarray,
-    e: tuple[np.ndarray, np.ndarray, np.ndarray],
-    v: np.ndarray,
-    w: np.ndarray,
-    t: np.ndarray,
-    g: StabilizationGains,
-) -> tuple[np.ndarray, np.ndarray]:
+    xr: Any, e: tuple[Any, Any, Any], v: Any, w: Any, t: Any, g: StabilizationGains
+) -> tuple[Any, Any]:
     """``(v_r, v̇_r)`` of the cart: ``v_r = −k5 x_r + g(e, t)`` (001 eqs. 41, 42 / 54)."""
+    m = lib(xr)
     e1, e2, e3 = e
     norm2 = e1 * e1 + e2 * e2 + e3 * e3
     if g.g_function == "quadratic":  # eq. 42
-        gv = norm2 * np.sin(t)
-        vr = -g.k5 * xr + gv
-        de1, de2, de3 = error_rates(e1, e2, e3, v, w, vr, 0.0, np)
-        dg = 2.0 * (e1 * de1 + e2 * de2 + e3 * de3) * np.sin(t) + norm2 * np.cos(t)
+        vr = -g.k5 * xr + norm2 * m.sin(t)
+        de1, de2, de3 = error_rates(e1, e2, e3, v, w, vr, 0.0, m)
+        dg = 2.0 * (e1 * de1 + e2 * de2 + e3 * de3) * m.sin(t) + norm2 * m.cos(t)
     else:  # eq. 54
-        outside = norm2 >= g.eps1 * g.eps1
-        gv = np.where(outside, np.sin(t), 0.0)
-        dg = np.where(outside, np.cos(t), 0.0)
-        vr = -g.k5 * xr + gv
+        outside = 1.0 * (norm2 >= g.eps1 * g.eps1)
+        vr = -g.k5 * xr + outside * m.sin(t)
+        dg = outside * m.cos(t)
     return vr, -g.k5 * vr + dg
 
 
-def cart_measurement(z: Measured, xr: np.ndarray, g: StabilizationGains) -> Measured:
+def cart_measurement(z: Measured, xr: Any, g: StabilizationGains) -> Measured:
     """The measurement as seen in the target frame with the cart as the reference (eq. 40)."""
     xp, yp, thp = target_frame(z)
-    zero = np.zeros_like(xr)
-    e = tracking_errors(xp, yp, thp, xr, zero, zero, np)
+    zero = 0.0 * xr
+    e = tracking_errors(xp, yp, thp, xr, zero, zero, lib(xr))
     vr, dvr = cart_speed(xr, e, z.v, z.w, z.t, g)
     return z._replace(
         x=xp, y=yp, theta=thp, xr=xr, yr=zero, thr=zero, vr=vr, wr=zero, dvr=dvr, dwr=zero
@@ -171,18 +179,19 @@ class FierroStabilization(Baseline):
         return st
 
     def act(self, obs: np.ndarray, st: dict[str, np.ndarray]) -> np.ndarray:
-        z = cart_measurement(read_measurement(self, obs), st["xr"], self.gains)
+        meas = read_measurement(self, obs)
+        xr = float(st["xr"][0]) if isinstance(meas.x, float) else st["xr"]
+        z = cart_measurement(meas, xr, self.gains)
         vc, wc, dvc, dwc = command_and_rate(z, self.gains)
         p = self.nominal
         if self._nn is None:
             tau_r, tau_l = backstepping_law(z.v, z.w, vc, wc, dvc, dwc, self.gains.k4, p)
         else:
             x = network_inputs(z.v, z.w, vc, wc, dvc, dwc)
-            ec = np.stack([vc - z.v, wc - z.w], axis=-1)
+            ec = torque_rows(vc - z.v, wc - z.w)
             tau_bar, st["W"], st["V"] = nn_control(x, ec, st["W"], st["V"], self._nn, self.dt)
             tau_r, tau_l = generalized_to_wheel(
                 tau_bar[:, 0], tau_bar[:, 1], p.wheel_radius, p.half_track
             )
-        st["xr"] = st["xr"] + self.dt * z.vr  # ẋ_r = v_r (eq. 40), explicit Euler
-        return np.stack([tau_r, tau_l], axis=-1)
-
+        st["xr"] = np.reshape(xr + self.dt * z.vr, -1)  # ẋ_r = v_r (eq. 40), explicit Euler
+        return torque_rows(tau_r, tau_l)

@@ -2,14 +2,17 @@
 
 * single env: steps/s of ``gym.make("nh_envs/Tracking-v0")`` (default wrappers, rigid plant)
   and its ratio to Gymnasium's ``Pendulum-v1`` (target ≥ 1.0, benchmarks.md);
-* native vector env: env-steps/s at N = 1, 64, 1024, 16384 (target ≥ 1e6 at N = 1024).
+* native vector env: env-steps/s at N = 1, 64, 1024, 16384 (target ≥ 1e6 at N = 1024);
+* the pymunk plant (when pymunk is installed): single-env steps/s as a ratio to the rigid
+  plant's, and its vector env at N = 64 (one pymunk space per sub-env, stepped in a loop).
 
-Run: ``python benchmarks/bench_step.py [--seconds S]``.
+Run: ``python benchmarks/bench_step.py [--seconds S] [--plants rigid pymunk]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import time
 from collections.abc import Callable
 
@@ -64,7 +67,8 @@ def vector_env_rate(env_id: str, n: int, seconds: float, **kwargs) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=3.0, help="time per measurement")
-    ap.add_argument("--plants", nargs="+", default=["rigid"], help="plants to measure")
+    default_plants = ["rigid"] + (["pymunk"] if importlib.util.find_spec("pymunk") else [])
+    ap.add_argument("--plants", nargs="+", default=default_plants, help="plants to measure")
     args = ap.parse_args()
     s = args.seconds
     pend = single_env_rate("Pendulum-v1", s)
@@ -77,12 +81,16 @@ def main() -> None:
         print(f"{'nh_envs/Tracking-v0 plant=' + plant:<40}{r:>12,.0f}{r / pend:>24.2f}")
     if len(rates) > 1:
         for plant, r in rates.items():
-            print(f"  {plant}/rigid steps/s ratio: {r / rates.get('rigid', r):.2f}")
+            if plant != "rigid":
+                print(f"  {plant}/rigid steps/s ratio: {r / rates.get('rigid', r):.2f}")
     print()
     print(f"{'vector env (rigid)':<40}{'env-steps/s':>12}")
     for n in (1, 64, 1024, 16384):
         r = vector_env_rate("nh_envs/Tracking-v0", n, s)
         print(f"{'N = ' + str(n):<40}{r:>12,.0f}")
+    if "pymunk" in args.plants:
+        r = vector_env_rate("nh_envs/Tracking-v0", 64, s, plant="pymunk")
+        print(f"{'N = 64, plant=pymunk':<40}{r:>12,.0f}")
 
 
 if __name__ == "__main__":

@@ -78,15 +78,22 @@ class EKFNoise:
     def __post_init__(self) -> None:
         sp = tuple(float(s) for s in self.sigma_pose)
         if len(sp) != 3 or not all(math.isfinite(s) and s > 0 for s in sp):
-            raise ValueError(f"EKFNoise.sigma_pose must be three numbers > 0, got {self.sigma_pose!r}")
+            raise ValueError(
+                f"EKFNoise.sigma_pose must be three numbers > 0, got {self.sigma_pose!r}"
+            )
         object.__setattr__(self, "sigma_pose", sp)
         for name in ("sigma_wheel", "q_xy", "q_theta", "q_r", "q_b"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"EKFNoise.{name} must be a finite number >= 0, got {v!r}")
-        if not (isinstance(self.prior_rel, (int, float)) and math.isfinite(self.prior_rel)
-                and self.prior_rel > 0):
-            raise ValueError(f"EKFNoise.prior_rel must be a finite number > 0, got {self.prior_rel!r}")
+        if not (
+            isinstance(self.prior_rel, (int, float))
+            and math.isfinite(self.prior_rel)
+            and self.prior_rel > 0
+        ):
+            raise ValueError(
+                f"EKFNoise.prior_rel must be a finite number > 0, got {self.prior_rel!r}"
+            )
 
     def measurement_cov(self) -> np.ndarray:
         """``R`` (3×3)."""

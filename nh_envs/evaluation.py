@@ -15,7 +15,8 @@ the same loop:
    ``info["heading_error"]``), the true velocity and slip (``plant.observe_scalar``), the
    applied torque (``info["measurement"]["torque"]``) and the policy's own compute time.
 
-An episode that terminates early is ``failed`` and keeps its metrics. Episode ``i`` uses seed
+An episode that terminates early (the env terminates, or the policy returns a non-finite
+action) is ``failed`` and keeps its metrics. Episode ``i`` uses seed
 ``seed + i``; the policy is rebuilt per episode, so ``n_jobs > 1`` (processes) gives exactly
 the numbers of ``n_jobs = 1`` (``step_cost_us`` aside, which is a wall-clock measurement).
 """
@@ -41,6 +42,7 @@ __all__ = [
     "EvalResult",
     "Job",
     "evaluate",
+    "iter_jobs",
     "make_env",
     "run_episode",
     "run_jobs",
@@ -191,11 +193,20 @@ def _not_applicable(job: Job, reason: str) -> EpisodeResult:
     return EpisodeResult(job.scenario, job.spec.name, job.seed, "not_applicable", reason=reason)
 
 
-def run_episode(job: Job) -> EpisodeResult:
-    """Run one episode of ``job`` (see the module docstring); never raises for a policy bug
-    when called through :func:`run_jobs` with ``errors="record"``."""
+def run_episode(
+    job: Job,
+    *,
+    render_mode: str | None = None,
+    on_step: Callable[[Any], Any] | None = None,
+) -> EpisodeResult:
+    """Run one episode of ``job`` (see the module docstring).
+
+    ``render_mode`` builds the env with that render mode and ``on_step(env)`` is called after
+    the reset and after every step (``nh-envs play`` collects frames with it).
+    """
     spec = job.spec
-    env = make_env(job.env_id, dict(job.env_kwargs), spec.observation_mode)
+    extra = {} if render_mode is None else {"render_mode": render_mode}
+    env = make_env(job.env_id, dict(job.env_kwargs), spec.observation_mode, **extra)
     try:
         base = env.unwrapped
         task = base.config.task
@@ -210,15 +221,19 @@ def run_episode(job: Job) -> EpisodeResult:
         wrap = getattr(policy, "wrap_env", None)
         if callable(wrap):
             env = wrap(env)
-        return _rollout(job, env, base, policy)
+        return _rollout(job, env, base, policy, on_step)
     finally:
         env.close()
 
 
-def _rollout(job: Job, env: Any, base: Any, policy: Any) -> EpisodeResult:
+def _rollout(
+    job: Job, env: Any, base: Any, policy: Any, on_step: Callable[[Any], Any] | None
+) -> EpisodeResult:
     obs, info = env.reset(seed=job.seed)
     rec = _Recorder(base)
     rec.add(info)
+    if on_step is not None:
+        on_step(env)
     start = np.ones(1, dtype=bool)
     not_start = np.zeros(1, dtype=bool)
     state: Any = None
@@ -235,12 +250,18 @@ def _rollout(job: Job, env: Any, base: Any, policy: Any) -> EpisodeResult:
         cost_ns += clock() - t0
         start = not_start
         action = np.asarray(action, dtype=np.float32).reshape(-1)
+        if not np.all(np.isfinite(action)):  # the policy diverged: the episode ends, failed
+            terminated = True
+            reason = f"the policy returned a non-finite action {action.tolist()}"
+            break
         obs, _, terminated, truncated, info = env.step(action)
         steps += 1
         if info.get("numerical_failure"):
             reason = "numerical failure of the plant"
             break
         rec.add(info)
+        if on_step is not None:
+            on_step(env)
         if terminated:
             if info.get("collision"):
                 reason = "collision"
@@ -253,7 +274,6 @@ def _rollout(job: Job, env: Any, base: Any, policy: Any) -> EpisodeResult:
     series = rec.arrays()
     mets = _m.episode_metrics(
         series,
-        dt=base.config.dt,
         torque_limit=base.true_robot.torque_limit,
         failed=failed,
         step_cost_us=cost_ns / 1000.0 / max(steps, 1),

@@ -18,9 +18,7 @@ import json
 import math
 import os
 import platform
-import shlex
 import subprocess
-import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -43,6 +41,8 @@ __all__ = [
     "write_run_json",
     "write_results",
     "LEADERBOARD_METRICS",
+    "sim_to_sim_pairs",
+    "sim_to_sim_gap",
 ]
 
 #: the columns of the Markdown table (all metrics are in the CSV)
@@ -168,6 +168,37 @@ def summary(entries: Sequence[Entry], policies: Sequence[str]) -> list[dict[str,
     return rows
 
 
+# -- sim-to-sim gap (the pymunk plant; issue #7) -------------------------------------------------
+def sim_to_sim_pairs(scenarios: Sequence[Scenario]) -> list[tuple[Scenario, Scenario]]:
+    """``(rigid row, pymunk row)`` pairs: a ``plant="pymunk"`` row and the row with the same env
+    id, seeds and kwargs on the rigid plant (the ``pymunk_*`` rows of the default suite)."""
+    def key(sc: Scenario) -> str:
+        kw = {k: v for k, v in sc.env_kwargs.items() if k != "plant"}
+        return json.dumps([sc.env_id, list(sc.seeds), kw], sort_keys=True, default=str)
+
+    rigid = {key(sc): sc for sc in scenarios if sc.env_kwargs.get("plant", "rigid") == "rigid"}
+    return [(rigid[key(sc)], sc) for sc in scenarios
+            if sc.env_kwargs.get("plant") == "pymunk" and key(sc) in rigid]
+
+
+def sim_to_sim_gap(entries: Sequence[Entry], scenarios: Sequence[Scenario],
+                   policies: Sequence[str]) -> list[dict[str, Any]]:
+    """Per pair and policy: the headline metric on each plant, the gap (pymunk − rigid) and
+    the failed episodes on each; pairs where the policy did not run on both are left out."""
+    cell = {(e.scenario, e.policy): e for e in entries}
+    rows = []
+    for rig, pym in sim_to_sim_pairs(scenarios):
+        for pol in policies:
+            a, b = cell.get((rig.name, pol)), cell.get((pym.name, pol))
+            if a is None or b is None or a.status != "ok" or b.status != "ok":
+                continue
+            ra, rb = a.stats[_m.HEADLINE][0], b.stats[_m.HEADLINE][0]
+            rows.append({"rigid": rig.name, "pymunk": pym.name, "policy": pol, "rigid_value": ra,
+                         "pymunk_value": rb, "gap": rb - ra, "rigid_failed": a.failed,
+                         "pymunk_failed": b.failed, "episodes": b.episodes})
+    return rows
+
+
 # -- running ---------------------------------------------------------------------------------
 def run_bench(
     suite: str,
@@ -251,6 +282,8 @@ def write_markdown(
     for note in res.notes:
         lines += [f"> {note}", ""]
     lines += ["## Summary: mean rank per policy", "",
+              "Each policy's mean rank is over the scenarios it can run ('scenarios ranked'): "
+              "compare policies with similar coverage.", "",
               "| policy | mean rank | scenarios ranked | wins | failed episodes | n/a | errors |",
               "|---|---:|---:|---:|---:|---:|---:|"]
     for r in summary(res.entries, names):
@@ -274,6 +307,16 @@ def write_markdown(
                 txt += f" F{e.failed}/{e.episodes}"
             cells.append(f"**{txt}**" if e.rank == 1.0 else txt)
         lines.append(f"| {sc.name} | {sc.group} | " + " | ".join(cells) + " |")
+    gaps = sim_to_sim_gap(res.entries, res.scenarios, names)
+    if gaps:
+        lines += ["", f"## Sim-to-sim gap: `{_m.HEADLINE}` [m] on the pymunk plant − on the "
+                  "rigid plant (same scenario and seeds; F = failed episodes)", "",
+                  "| scenario | policy | rigid | pymunk | gap | F rigid | F pymunk |",
+                  "|---|---|---:|---:|---:|---:|---:|"]
+        for g in gaps:
+            lines.append(f"| {g['rigid']} | {g['policy']} | {_fmt(g['rigid_value'])} | "
+                         f"{_fmt(g['pymunk_value'])} | {_fmt(g['gap'])} | {g['rigid_failed']} | "
+                         f"{g['pymunk_failed']} |")
     head = [f"{k} [{_UNITS[k]}]" if k in _UNITS else k for k in LEADERBOARD_METRICS]
     lines += ["", "## Every metric (mean [95 % interval] over the seeds)", "",
               "| scenario | policy | rank | " + " | ".join(head) + " |",
@@ -294,7 +337,15 @@ def write_markdown(
             lines.append(f"* `{e.scenario}` / `{e.policy}` ({what}): {_md_escape(e.reason)}")
     if plots:
         lines += ["", "## Plots", ""]
-        lines += [f"* [{os.path.basename(p)}]({p})" for p in plots]
+        bars = [p for p in plots if os.path.basename(p) == "rmse_pos.png"]
+        lines += [f"![rmse_pos per scenario and policy]({p})" for p in bars]
+        lines += ["", "| scenario | trajectories | error | torques |", "|---|---|---|---|"]
+        for sc in res.scenarios:
+            links = []
+            for kind in ("trajectory", "error", "torque"):
+                hit = [p for p in plots if os.path.basename(p) == f"{sc.name}_{kind}.png"]
+                links.append(f"[{kind}]({hit[0]})" if hit else "–")
+            lines.append(f"| {sc.name} | " + " | ".join(links) + " |")
     lines += ["", "## Scenarios", "", "| scenario | env id | kwargs | seeds | description |",
               "|---|---|---|---|---|"]
     for sc in res.scenarios:
@@ -328,12 +379,14 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def write_run_json(res: BenchResult, path: str, argv: Sequence[str], n_jobs: int) -> None:
+def write_run_json(
+    res: BenchResult, path: str, command: str, argv: Sequence[str], n_jobs: int
+) -> None:
     """``run.json``: versions, git commit, suite, seeds, policies, command line, timing."""
     commit = _git("rev-parse", "HEAD")
     dirty = _git("status", "--porcelain")
     doc = {
-        "command": shlex.join(argv),
+        "command": command,
         "argv": list(argv),
         "suite": res.suite,
         "scenarios": [sc.to_dict() for sc in res.scenarios],
@@ -365,12 +418,15 @@ def write_results(
     res: BenchResult,
     out: str,
     *,
+    command: str,
     argv: Sequence[str],
     n_jobs: int = 1,
     plots: bool = True,
     progress: Callable[[int], Any] | None = None,
 ) -> dict[str, Any]:
     """Write leaderboard.csv, leaderboard.md, run.json and (``plots``) the PNGs into ``out``.
+
+    ``command`` is the command line shown in the Markdown; ``argv`` goes to run.json.
 
     Returns the written paths: ``{"csv", "md", "run", "plots": [...]}``.
     """
@@ -388,10 +444,7 @@ def write_results(
                                     progress=progress)
     write_csv(res.entries, paths["csv"])
     rel = [os.path.relpath(p, out) for p in paths["plots"]]
-    write_markdown(res, paths["md"], shlex.join(["nh-envs", *argv[1:]]) if argv else "", rel)
-    write_run_json(res, paths["run"], argv, n_jobs)
+    write_markdown(res, paths["md"], command, rel)
+    write_run_json(res, paths["run"], command, argv, n_jobs)
     return paths
 
-
-def _main_argv() -> list[str]:  # pragma: no cover - convenience for run.json
-    return list(sys.argv)

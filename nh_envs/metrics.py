@@ -136,12 +136,13 @@ def rmse_vel(velocity: Any, ref_velocity: Any) -> float:
     return rms(np.linalg.norm(d.reshape(len(d), -1), axis=1))
 
 
-def effort(torque: Any, dt: float) -> float:
-    """``∫ ‖τ‖² dt / T`` over the applied torques ``(K, 2)`` (zero-order hold) [N² m²]."""
+def effort(torque: Any) -> float:
+    """``∫ ‖τ‖² dt / T`` over the applied torques ``(K, 2)``, held over equal steps: the mean of
+    ``‖τ_k‖²`` [N² m²]."""
     tau = np.asarray(torque, dtype=float).reshape(-1, 2)
     if len(tau) == 0:
         return 0.0
-    return float(np.sum(tau * tau) * dt / (len(tau) * dt))
+    return float(np.mean(np.sum(tau * tau, axis=1)))  # Σ ‖τ_k‖² dt / (K dt)
 
 
 def saturation(torque: Any, limit: float) -> float:
@@ -175,7 +176,6 @@ def success(final_pos_err: float, final_heading_err: float, failed: bool = False
 def episode_metrics(
     series: Mapping[str, np.ndarray],
     *,
-    dt: float,
     torque_limit: float,
     failed: bool,
     step_cost_us: float,
@@ -196,7 +196,7 @@ def episode_metrics(
         "max_pos": max_pos(t, e),
         "rmse_heading": rmse_heading(h),
         "rmse_vel": rmse_vel(series["velocity"], series["ref_velocity"]),
-        "effort": effort(tau, dt),
+        "effort": effort(tau),
         "saturation": saturation(tau, torque_limit),
         "torque_rate": torque_rate(tau),
         "peak_slip": peak_slip(np.asarray(series["slip"], dtype=float)[:, 0]),

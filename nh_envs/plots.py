@@ -143,29 +143,28 @@ def plot_bars(
     metric: str = "rmse_pos", colors: Mapping[str, Any] | None = None,
 ) -> str:
     """Grouped bars of ``metric`` (mean, 95 % interval as error bars; log scale) per scenario
-    and policy; missing bars are not applicable or errors."""
+    and policy, centred on the scenario; a policy without a bar did not run it (n/a, error)."""
     cell = {(e.scenario, e.policy): e for e in entries}
     n_s, n_p = len(scenarios), max(len(policies), 1)
-    fig = _figure((max(8.0, 0.32 * n_s * max(n_p, 3) / 3 + 2), 5.0))
+    fig = _figure((max(8.0, 0.45 * n_s + 2.0), 5.0))
     ax = fig.add_subplot()
     colors = colors or policy_colors(list(policies))
-    width = 0.8 / n_p
     x = np.arange(n_s)
-    for j, pol in enumerate(policies):
-        mean, lo, hi = [], [], []
-        for sc in scenarios:
+    labelled: set[str] = set()
+    for i, sc in enumerate(scenarios):
+        cells = []
+        for pol in policies:
             e = cell.get((sc, pol))
             st = e.stats.get(metric) if e is not None and e.status == "ok" else None
-            if st is None or not math.isfinite(st[0]) or st[0] <= 0:
-                mean.append(np.nan)
-                lo.append(0.0)
-                hi.append(0.0)
-            else:
-                mean.append(st[0])
-                lo.append(max(st[0] - st[1], 0.0))
-                hi.append(max(st[2] - st[0], 0.0))
-        ax.bar(x + (j - (n_p - 1) / 2) * width, mean, width, yerr=[lo, hi], capsize=1.5,
-               color=colors[pol], label=pol, error_kw={"lw": 0.6})
+            if st is not None and math.isfinite(st[0]) and st[0] > 0:
+                cells.append((pol, st))
+        width = 0.8 / max(len(cells), 1)
+        for j, (pol, (mean, lo, hi)) in enumerate(cells):  # centred on the scenario's tick
+            ax.bar(i + (j - (len(cells) - 1) / 2) * width, mean, width,
+                   yerr=[[max(mean - lo, 0.0)], [max(hi - mean, 0.0)]], capsize=1.5,
+                   color=colors[pol], label=None if pol in labelled else pol,
+                   error_kw={"lw": 0.6})
+            labelled.add(pol)
     ax.set_yscale("log")
     ax.set_xticks(x)
     ax.set_xticklabels(scenarios, rotation=60, ha="right", fontsize=7)
@@ -176,13 +175,23 @@ def plot_bars(
     return _save(fig, path)
 
 
+def _plot_scenario(name: str, series: Mapping[str, Any], base: str,
+                   colors: Mapping[str, Any]) -> list[str]:
+    return [
+        plot_trajectories(name, series, f"{base}_trajectory.png", colors),
+        plot_errors(name, series, f"{base}_error.png", colors),
+        plot_torques(name, series, f"{base}_torque.png", colors),
+    ]
+
+
 def plot_bench(
-    res: Any, out_dir: str, *, n_jobs: int = 1, progress: Callable[[int], Any] | None = None,
+    res: Any, out_dir: str, *, n_jobs: int = 1, progress: Callable[[int], Any] | None = None
 ) -> list[str]:
     """Every plot of a :class:`~nh_envs.leaderboard.BenchResult` into ``out_dir``.
 
     Per scenario ``<name>_trajectory.png``, ``<name>_error.png``, ``<name>_torque.png`` (the
-    first seed's episode of each policy that ran it), then ``rmse_pos.png``.
+    first seed's episode of each policy that ran it), then ``rmse_pos.png``; ``n_jobs``
+    processes draw the scenarios.
     """
     _mpl()
     names = [p.name for p in res.policies]
@@ -191,16 +200,29 @@ def plot_bench(
     for ep in res.episodes:
         if ep.series is not None and ep.applicable:
             by.setdefault(ep.scenario, {}).setdefault(ep.policy, ep.series)
-    paths = []
+    work = []
     for sc in res.scenarios:
         series = {p: by[sc.name][p] for p in names if p in by.get(sc.name, {})}
-        if series:
-            base = os.path.join(out_dir, sc.name)
-            paths.append(plot_trajectories(sc.name, series, f"{base}_trajectory.png", colors))
-            paths.append(plot_errors(sc.name, series, f"{base}_error.png", colors))
-            paths.append(plot_torques(sc.name, series, f"{base}_torque.png", colors))
-        if progress is not None:
-            progress(1)
+        work.append((sc.name, series, os.path.join(out_dir, sc.name), colors))
+    done: dict[str, list[str]] = {}
+    if n_jobs > 1 and len(work) > 1:
+        import concurrent.futures as cf
+        import multiprocessing
+
+        ctx = multiprocessing.get_context("spawn")
+        with cf.ProcessPoolExecutor(max_workers=min(n_jobs, len(work)), mp_context=ctx) as pool:
+            futs = {pool.submit(_plot_scenario, *w): w[0] for w in work if w[1]}
+            for fut in cf.as_completed(futs):
+                done[futs[fut]] = fut.result()
+                if progress is not None:
+                    progress(1)
+    else:
+        for w in work:
+            if w[1]:
+                done[w[0]] = _plot_scenario(*w)
+            if progress is not None:
+                progress(1)
+    paths = [p for w in work for p in done.get(w[0], [])]
     paths.append(plot_bars(res.entries, [sc.name for sc in res.scenarios], names,
                            os.path.join(out_dir, "rmse_pos.png"), colors=colors))
     return paths

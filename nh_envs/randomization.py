@@ -126,12 +126,28 @@ class Randomization:
                     f"got {self.reference!r}"
                 )
             s(self, "reference", refs)
-        for key in ("speed", "radius", "scale", "extent", "mass", "inertia", "wheel_radius",
-                    "half_track", "payload", "epsilon"):
+        for key in (
+            "speed",
+            "radius",
+            "scale",
+            "extent",
+            "mass",
+            "inertia",
+            "wheel_radius",
+            "half_track",
+            "payload",
+            "epsilon",
+        ):
             if getattr(self, key) is not None:
                 s(self, key, _range(key, getattr(self, key), positive=True))
-        for key in ("amplitude", "init_position", "init_heading", "viscous_friction",
-                    "coulomb_friction", "disturbance"):
+        for key in (
+            "amplitude",
+            "init_position",
+            "init_heading",
+            "viscous_friction",
+            "coulomb_friction",
+            "disturbance",
+        ):
             if getattr(self, key) is not None:
                 s(self, key, _range(key, getattr(self, key), nonneg=True))
         if self.grip is not None:
@@ -309,8 +325,10 @@ class Randomizer:
             if speed is not None:
                 kw["speed"] = speed
         elif family in ("lemniscate", "figure_eight"):
-            scale = float(rng.uniform(*r.scale)) if r.scale is not None else (
-                1.0 if family == "lemniscate" else 1.5
+            scale = (
+                float(rng.uniform(*r.scale))
+                if r.scale is not None
+                else (1.0 if family == "lemniscate" else 1.5)
             )
             kw["scale"] = scale
             if speed is not None:
@@ -332,4 +350,3 @@ def describe(value: Mapping[str, Any] | Randomization | None) -> dict[str, Any] 
     if value is None:
         return None
     return Randomization.from_kwarg(value).to_dict()
-

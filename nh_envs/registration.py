@@ -77,7 +77,7 @@ ENV_IDS: dict[str, dict[str, Any]] = {
         "initial_pose": (2.0, 2.0, 0.0),  # 001 §5.1: [x0 y0 θ0] = [2 2 0]
         "initial_velocity": (0.0, 0.0),
         "dt": 0.02,
-        "duration": 20.0,  # converges to < 1 cm by ≈ 6 s (tests/test_baselines_fierro.py)
+        "duration": 20.0,  # inside 1 cm by ≈ 6 s (tests/test_baselines_fierro.py asserts 8 s)
     },
     "nh_envs/FierroLewis1997Parking-v0": {  # 001 §5.2: NN point stabilization
         "task": "parking",
@@ -88,6 +88,78 @@ ENV_IDS: dict[str, dict[str, Any]] = {
         "initial_velocity": (0.0, 0.0),
         "dt": 0.02,
         "duration": 20.0,  # settles inside 5 cm / 5° by ≈ 10 s: twice that
+    },
+    # -- Dong & Xu 2001, Lang 2013, seed 003 (controllers.md experiments dong_xu_circle,
+    # lang_ekf, slip_lemniscate; issue #4). An ε sweep: gym.make(id, epsilon=...) on the
+    # flexible preset, gym.make(id, plant="flexible", epsilon=...) on the rigid ones.
+    "nh_envs/DongXu2001-v0": {  # 000 §IV: adaptive chained-form tracking, unknown (m, I)
+        "task": "tracking",
+        "plant": "rigid",
+        "robot": "dong_xu",  # 000 §IV: m = I = 1, R = 0.25, L = 0.5
+        "reference": "circle",  # 000 §IV: q_d = (2 cos t, 2 sin t), counter-clockwise
+        "radius": 2.0,
+        "speed": 2.0,  # v_r = 2, ω_r = 1 (θ_r = t + π/2 in this convention)
+        "initial_pose": (3.0, 0.0, 2.0707963267948966),  # 000 §IV: q(0) = (3, 0, 0.5 + π/2)
+        "initial_velocity": (0.0, 0.0),  # 000 §IV: q̇(0) = 0
+        "dt": 0.001,  # the paper's gains converge only for dt <= 0.005 (controllers.md §4)
+        "duration": 20.0,  # 000 Figs. 1-2 span 20 s
+    },
+    "nh_envs/Lang2013EKF-v0": {  # 002: EKF calibration of r, b + Kanayama wheel-speed law
+        "task": "tracking",
+        "plant": "rigid",
+        "robot": "pioneer_p3at",  # 002's robot (nominal = the data-sheet geometry)
+        # truth = nominal x factor: worn tyres (r 10 % smaller) and the wider effective track
+        # of a skid-steer base (b 10 % larger); controllers.md: nominal off by 10 %
+        "mismatch": {"wheel_radius": 0.9, "half_track": 1.1},
+        # the excitation is the reference (ekf_kanayama docstring): the circle whose nominal
+        # feed-forward wheel speeds are 002's (4, 2) rad/s: v_r = 3 r = 0.33 m/s,
+        # ω_r = r/b = 0.55 rad/s, radius v_r/ω_r = 3 b = 0.6 m
+        "reference": "circle",
+        "radius": 0.6,
+        "speed": 0.33,
+        "initial_pose": (0.6, 0.0, 1.5707963267948966),  # on the circle, tangent to it
+        "initial_velocity": (0.0, 0.0),
+        # chosen: a laser/mocap-grade pose (5 mm, 5 mrad) and encoder-rate noise; 002 gives none
+        "noise": {"pose": 0.005, "wheel_speeds": 0.02},
+        "dt": 0.02,
+        "duration": 30.0,  # 2.6 laps; the estimates settle within 1 % in < 2 s
+    },
+    "nh_envs/SlipLemniscate2021-v0": {  # 003 §4: slip-aware Serret-Frenet path following
+        "task": "path_following",
+        "plant": "flexible",
+        "epsilon": 3e-5,  # 003 §4.2 (slip is tiny there: sweep with epsilon=1e-3 ... 1e-2)
+        "robot": "pioneer_p3dx",  # 003 §4.1 parameters, look-ahead l = 0.2 m
+        # the lemniscate of Bernoulli (figure_eight): it starts at its right tip, away from the
+        # crossing, where the start projection of the Gerono "lemniscate" is ambiguous
+        "reference": "figure_eight",
+        "scale": 2.5,  # chosen (003 omits the size): 13.1 m lap, curvature <= 1.2 1/m
+        "path_speed": (0.2, 1.0),  # rising v* [m/s] (003 §4.2's rising speed), chosen
+        "dt": 0.02,
+        "duration": 30.0,  # 18 m: 1.4 laps
+    },
+    # -- the pymunk plant (models.md "Pymunk plant"; issue #7) --------------------------------
+    "nh_envs/ParkingObstacles-v0": {  # parking in a walled, cluttered room; a collision fails
+        "task": "parking",
+        "plant": "pymunk",
+        "robot": "pioneer_p3dx",  # collision box 0.48 m x 0.528 m (2b x 2.2b) around P0
+        "target": (0.0, 0.0, 0.0),
+        "arena": 3.0,  # walls at x, y = ±3 m
+        # chosen: four pillars and four wall-side blocks just outside the 4 m start box (the
+        # parking start is uniform in ±2 m around the target): any start pose and heading has
+        # >= 0.24 m clearance (checked on 3000 seeds in tests/test_pymunk.py), so an episode
+        # fails only if the manoeuvre swings wide
+        "obstacles": [
+            {"type": "circle", "center": [2.6, 2.6], "radius": 0.25},
+            {"type": "circle", "center": [-2.6, 2.6], "radius": 0.25},
+            {"type": "circle", "center": [-2.6, -2.6], "radius": 0.25},
+            {"type": "circle", "center": [2.6, -2.6], "radius": 0.25},
+            {"type": "box", "center": [0.0, 2.75], "size": [1.2, 0.3], "angle": 0.0},
+            {"type": "box", "center": [0.0, -2.75], "size": [1.2, 0.3], "angle": 0.0},
+            {"type": "box", "center": [2.75, 0.0], "size": [0.3, 1.2], "angle": 0.0},
+            {"type": "box", "center": [-2.75, 0.0], "size": [0.3, 1.2], "angle": 0.0},
+        ],
+        "dt": 0.02,
+        "duration": 20.0,
     },
 }
 

@@ -101,18 +101,22 @@ _D = 20.0  # [s] duration of the generic rows (1000 control steps at dt = 0.02)
 
 #: the experiments of the four papers (controllers.md, last table), through their preset ids
 PAPER_SCENARIOS: list[Scenario] = [
+    # fixed start, deterministic disturbance: every seed gives the same episode, so one seed
     Scenario("dong_xu_circle", "nh_envs/DongXu2001-v0", {}, (1000,), "paper",
              "000 §IV: adaptive chained form, circle r = 2, ω = 1, dt = 1 ms"),
-    Scenario("fierro_line", "nh_envs/FierroLewis1997Line-v0", {}, _SEEDS3, "paper",
+    Scenario("fierro_line", "nh_envs/FierroLewis1997Line-v0", {}, (1000,), "paper",
              "001 §5.3: line with friction and a bounded disturbance"),
-    Scenario("fierro_vertical", "nh_envs/FierroLewis1997Vertical-v0", {}, _SEEDS3, "paper",
+    Scenario("fierro_vertical", "nh_envs/FierroLewis1997Vertical-v0", {}, (1000,), "paper",
              "001 §5.1: vertical line from (2, 2, 0), forward/backward manoeuvres"),
-    Scenario("fierro_parking", "nh_envs/FierroLewis1997Parking-v0", {}, _SEEDS3, "paper",
-             "001 §5.2: point stabilisation at the origin"),
+    Scenario("fierro_parking", "nh_envs/FierroLewis1997Parking-v0", {}, (1000,), "paper",
+             "001 §5.2: point stabilisation at the origin from (−1, 1, 0)"),
+    # measurement noise / a random start offset: seeds differ
     Scenario("lang_ekf", "nh_envs/Lang2013EKF-v0", {}, _SEEDS3, "paper",
              "002: P3-AT with nominal r, b off by 10 %, EKF calibration"),
     Scenario("slip_lemniscate", "nh_envs/SlipLemniscate2021-v0", {}, _SEEDS3, "paper",
              "003 §4: flexible plant ε = 3e-5, lemniscate path at a rising speed"),
+    Scenario("slip_lemniscate_eps0", "nh_envs/SlipLemniscate2021-v0", {"epsilon": 0.0},
+             _SEEDS3, "paper", "003 §4's rigid twin: the same preset at ε = 0"),
 ]
 
 #: tracking on the rigid plant, nominal parameters
@@ -204,7 +208,21 @@ TASK_SCENARIOS: list[Scenario] = [
 # PYMUNK SCENARIOS: the pymunk helper adds its rows here (plant="pymunk"); they join the
 # default suite automatically. Keep group="pymunk".
 # ---------------------------------------------------------------------------------------
-PYMUNK_SCENARIOS: list[Scenario] = []
+def _on_pymunk(sc: Scenario) -> Scenario:
+    """The rigid row ``sc`` on the pymunk plant (µ_f = 1): same kwargs and seeds, so the same
+    start states; the leaderboard pairs the two rows for the sim-to-sim gap."""
+    return Scenario(f"pymunk_{sc.name}", sc.env_id, {**sc.env_kwargs, "plant": "pymunk"},
+                    sc.seeds, "pymunk", f"{sc.description}; pymunk plant (sim-to-sim)")
+
+
+_RIGID_ROWS = {sc.name: sc for sc in (*REFERENCE_SCENARIOS, *TASK_SCENARIOS)}
+PYMUNK_SCENARIOS: list[Scenario] = [
+    *(_on_pymunk(_RIGID_ROWS[n])
+      for n in ("circle", "lemniscate", "spline_9001", "path_lemniscate", "parking")),
+    Scenario("parking_obstacles", "nh_envs/ParkingObstacles-v0", {"duration": _D},
+             group="pymunk", description="park among walls and obstacles (pymunk); a collision "
+                                         "fails the episode"),
+]
 # --- end of the pymunk rows --------------------------------------------------------------
 
 _SMOKE_D = 4.0
@@ -288,7 +306,7 @@ def load_suite(path: str | os.PathLike[str]) -> list[Scenario]:
     return _from_rows(rows, p)
 
 
-def get_suite(name_or_path: str | os.PathLike[str]) -> list[Scenario]:
+def get_suite(name_or_path: str | os.PathLike[str], check_envs: bool = False) -> list[Scenario]:
     """A suite by name (:data:`SUITES`) or from a file; validated (:func:`validate_suite`)."""
     key = os.fspath(name_or_path)
     if key in SUITES:
@@ -298,12 +316,14 @@ def get_suite(name_or_path: str | os.PathLike[str]) -> list[Scenario]:
     else:
         raise ValueError(f"unknown suite {key!r}; choose one of {suite_names()} or give a "
                          ".yaml/.json file")
-    validate_suite(rows)
+    validate_suite(rows, check_envs=check_envs)
     return rows
 
 
-def validate_suite(rows: Sequence[Scenario]) -> None:
-    """Unique names and registered env ids (a clear error naming the row otherwise)."""
+def validate_suite(rows: Sequence[Scenario], check_envs: bool = False) -> None:
+    """Unique names and registered env ids (a clear error naming the row otherwise); with
+    ``check_envs`` every scenario's env is built once, so a bad kwarg fails here, naming the
+    scenario, before any episode runs."""
     import gymnasium as gym
 
     import nh_envs  # noqa: F401  (registers the ids)
@@ -317,3 +337,8 @@ def validate_suite(rows: Sequence[Scenario]) -> None:
             known = sorted(k for k in gym.registry if k.startswith("nh_envs/"))
             raise ValueError(f"scenario {sc.name!r}: unknown env id {sc.env_id!r}; "
                              f"registered nh_envs ids: {known}")
+        if check_envs:
+            try:
+                gym.make(sc.env_id, disable_env_checker=True, **sc.env_kwargs).close()
+            except (TypeError, ValueError, ImportError) as exc:
+                raise type(exc)(f"scenario {sc.name!r} ({sc.env_id}): {exc}") from exc

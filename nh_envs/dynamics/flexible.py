@@ -676,3 +676,50 @@ class FlexiblePlant(Plant):
         u, w, om, om_r, om_l = s[U], s[WLAT], s[OM], s[OMR], s[OML]
         _, s_r, s_l = slip_velocities(u, w, om, om_r, om_l, robot)
         return (u, om, om_r, om_l, w, s_r, s_l)
+
+
+def reference_solution(
+    state0: np.ndarray,
+    torques: np.ndarray,
+    p: Any,
+    fp: FlexibleParams,
+    dt: float,
+    disturbances: np.ndarray | None = None,
+    rtol: float = 1e-9,
+    atol: float = 1e-10,
+) -> tuple[np.ndarray, int]:
+    """``scipy.integrate.solve_ivp(method="Radau")`` on :func:`derivatives`, torque held (ZOH).
+
+    One robot: ``state0 (10,)``, ``torques (K, 2)`` (saturated here) applied over successive
+    intervals of ``dt``; the integrator restarts at each interval, so the torque jumps are
+    resolved exactly. Returns the states at the ``K + 1`` sample times and the number of
+    right-hand-side evaluations. The reference of the tests and the benchmark (needs scipy,
+    imported here; ε > 0). The Jacobian is by finite differences, one vectorised call.
+    """
+    from scipy.integrate import solve_ivp
+
+    tau = rigid.saturate(np.asarray(torques, dtype=float), p)
+    dist = np.zeros_like(tau) if disturbances is None else np.asarray(disturbances, dtype=float)
+    s = np.asarray(state0, dtype=float).copy()
+    out = [s.copy()]
+    nfev = 0
+    for k in range(tau.shape[0]):
+        args = (float(tau[k, 0]), float(tau[k, 1]), float(dist[k, 0]), float(dist[k, 1]))
+
+        def fun(t: float, z: np.ndarray, args: tuple[float, ...] = args) -> list[float]:
+            return list(derivatives(*(float(c) for c in z), *args, p, fp, math))
+
+        def jac(t: float, z: np.ndarray, args: tuple[float, ...] = args) -> np.ndarray:
+            hs = 1e-7 * np.maximum(np.abs(z), 1e-3)
+            zz = z[:, None] + np.diag(hs)
+            zz = np.concatenate([z[:, None], zz], axis=1)
+            f = np.array(derivatives(*zz, *args, p, fp, np))
+            return (f[:, 1:] - f[:, :1]) / hs
+
+        sol = solve_ivp(fun, (0.0, dt), s, method="Radau", rtol=rtol, atol=atol, jac=jac)
+        if not sol.success:
+            raise RuntimeError(f"solve_ivp failed in interval {k}: {sol.message}")
+        nfev += int(sol.nfev) + int(sol.njev) * (STATE_DIM + 1)
+        s = sol.y[:, -1].copy()
+        out.append(s.copy())
+    return np.array(out), nfev

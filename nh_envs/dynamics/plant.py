@@ -165,6 +165,7 @@ def _lazy(module: str, cls: str) -> Callable[..., Plant]:
 #: name -> factory; options are the plant's keyword options.
 PLANTS: dict[str, Callable[..., Plant]] = {
     "rigid": RigidPlant,
+    "pymunk": _lazy("pymunk_plant", "PymunkPlant"),
 }
 
 

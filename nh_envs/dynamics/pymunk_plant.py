@@ -1,0 +1,652 @@
+"""Pymunk plant: the robot in an independent 2-D physics engine, with Coulomb tyres and walls.
+
+pymunk is imported by this module only, and this module only when ``plant="pymunk"`` is built
+(``PLANTS["pymunk"]`` is a lazy factory): ``pip install 'nh-envs[pymunk]'``.
+
+State
+    ``s = (x, y, θ, φR, φL, u, w, ω)`` (:data:`STATE_DIM` = 8): pose of the axle midpoint P0
+    [m, m, rad] and wheel angles [rad] (the five components shared with every plant), then the
+    body velocities of P0: forward ``u`` and lateral ``w`` [m/s] and the yaw rate ``ω``
+    [rad/s]. The wheels roll without longitudinal slip, so their spin rates are not states:
+    ``Ω_i = (u ± bω)/r`` (:func:`nh_envs.dynamics.rigid.wheel_speeds`) holds at every stored
+    state, and ``w`` is the lateral slip (zero while the tyres grip).
+Input
+    ``τ = (τR, τL)`` wheel torques [N m], saturated at ``±torque_limit``; ``τ_d = (d_v, d_ω)``
+    the generalised disturbance of the rigid plant (a force along the heading at P0 [N] and a
+    yaw moment [N m]); both held over the control period.
+Options
+    ``grip`` µ_f (default 1.0, dry floor), ``obstacles`` (a JSON-able list of circles and
+    boxes, :func:`parse_obstacles`), ``arena`` (half-extent of the walled rectangle centred on
+    the origin [m]: one number or ``[half_width, half_height]``; default 100 m, which no
+    tracking reference of the suite reaches; ``math.inf`` for no walls), ``footprint``
+    (``[length, width]`` of the collision box centred on P0 [m]; default ``[2b, 2.2b]``: the
+    track plus 10 % for the tyres) and ``n_substeps`` (default :data:`DEFAULT_SUBSTEPS`).
+
+Model (``shared/spec/models.md``, "Pymunk plant": the standard top-down tyre technique)
+-------------------------------------------------------------------------------------
+The chassis is one pymunk body of mass ``m`` and yaw inertia ``I_G`` about its centre of mass,
+which sits ``a`` ahead of P0 (the body's ``center_of_gravity``); its collision shape is the
+footprint box. Pymunk integrates the chassis (semi-implicit Euler: positions first, then the
+contact solver) and resolves contacts with the walls and obstacles (static shapes, inelastic,
+Coulomb friction 0.5 chassis-on-wall, *chosen*). The wheels live outside the engine. After
+each pymunk substep of length ``h`` the wheel-ground contact acts on the chassis velocities
+``ν = (u, w, ω)`` (body frame at P0) as impulses:
+
+* at wheel ``i`` (body ``(0, ∓b)``), the drive ``(τ_i − τ_f,i)/r`` along the heading, with the
+  rigid plant's shaft friction ``τ_f,i(Ω_i)`` (:func:`~nh_envs.dynamics.rigid.shaft_friction`),
+  and the rolling constraint ``r Ω_i⁺ = u⁺ ± b ω⁺`` against the wheel spin inertia ``I_w``
+  (``I_w Ω̇_i = τ_i − τ_f,i − r F^x_i``, models.md): the wheel inertia enters as on the rigid
+  plant, ``M̄₁₁ = m + 2I_w/r²``, ``M̄₂₂ = I_G + m a² + 2b²I_w/r²``;
+* at the axle (both wheels see the same lateral velocity ``w``), the lateral impulse ``J``
+  that cancels ``w``, clipped to the Coulomb limit ``|J| ≤ µ_f (N_R + N_L) h``, with
+  ``N_i = m g / 2`` the static load of one drive wheel (the flexible plant's choice: castor
+  and centre-of-mass offset ignored).
+
+In generalised coordinates ``ν`` at P0, with ``e_R = (1, 0, b)``, ``e_L = (1, 0, −b)``,
+``e_w = (0, 1, 0)`` and ``M₀ = [[m, 0, 0], [0, m, m a], [0, m a, I_G + m a²]]`` (the chassis
+mass matrix about P0), one impulse step solves the linear system (*derived*)::
+
+    A ν⁺ = M₀ ν' + Σ_i e_i [h (τ_i − τ_f,i(Ω_i)) + (I_w + h k_i) Ω_i] / r + h (d_v, 0, d_ω) + e_w J
+    A = M₀ + Σ_i (I_w + h k_i) / r² e_i e_iᵀ,        k_i = ∂τ_f,i/∂Ω (≥ 0)
+
+where ``ν'`` is the chassis velocity after the pymunk substep (rotated with the body, changed
+by contacts) and ``Ω_i`` the wheel spin before it. The shaft friction is linearly implicit
+(``τ_f(Ω⁺) ≈ τ_f(Ω) + k (Ω⁺ − Ω)``), so a stiff Coulomb ``tanh`` never destabilises the step.
+``J`` is first chosen so that ``w⁺ = 0`` and then clipped to the Coulomb limit: while it is
+within the limit the tyres grip and the stored state satisfies the rigid plant's constraint
+exactly; beyond it the robot skids and ``w`` (the reported lateral slip) grows. ``A`` is
+symmetric positive definite and solved in closed form (cofactors).
+
+With high grip this is the rigid plant discretised at first order: the trajectory agrees with
+the rigid plant to O(h) (``tests/test_pymunk.py`` measures the tolerance and its first-order
+convergence); the projection of the velocity on the constraint each substep removes kinetic
+energy O(ω² h) per unit time, the usual price of impulse-based nonholonomic constraints.
+
+Determinism and pickling
+------------------------
+Each env row has its own pymunk space (robots never see one another; one space per row keeps
+a sub-env's numbers identical to a single env's). The space is built lazily and the body is
+overwritten from the state array at every step, so the plant is a function of the state: the
+only hidden engine state, the contact cache (warm starting), is dropped after any step that
+touched something. Pickling drops the spaces; they are rebuilt on the next step.
+
+Collisions: :attr:`PymunkPlant.last_collision` ``(N,)`` is True for the rows whose chassis
+touched a wall or an obstacle during the last step (and, after :meth:`~PymunkPlant.initial_state`
+of all rows, for the rows whose start pose overlaps one). Wheel inertia does not enter the
+engine's contact solver (which sees the chassis alone); the next impulse step passes the
+wheels' momentum on.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+import pymunk
+
+try:  # the C functions pymunk wraps: 3x faster per substep than its attribute properties
+    from pymunk._chipmunk_cffi import lib as _lib
+except ImportError:  # pragma: no cover - a pymunk without the private module: public API
+    _lib = None
+
+from . import rigid
+from .flexible import FlexibleParams
+from .plant import Plant
+
+__all__ = [
+    "STATE_DIM",
+    "DEFAULT_SUBSTEPS",
+    "DEFAULT_ARENA",
+    "Obstacle",
+    "parse_obstacles",
+    "parse_arena",
+    "footprint_size",
+    "initial_state",
+    "PymunkPlant",
+]
+
+STATE_DIM = 8
+X, Y, TH, PHR, PHL, U, WLAT, OM = range(8)
+
+#: substeps per control period (h = 2 ms at dt = 0.02 s): the first-order engine needs them
+#: (tests/test_pymunk.py: rigid-plant agreement and its O(h) convergence)
+DEFAULT_SUBSTEPS = 10
+#: default arena half-extent [m]: walls far beyond every tracking reference of the suite
+DEFAULT_ARENA = 100.0
+_G = FlexibleParams().g  # [m/s²], the normal loads of the flexible plant's grip
+_WALL_FRICTION = 0.5  # chassis-on-wall Coulomb coefficient (chosen: painted wood/metal)
+_WALL_THICKNESS = 1.0  # [m] walls are thick boxes outside the arena (no tunnelling)
+_ROBOT_TYPE = 1  # pymunk collision type of the chassis
+_SLOP = 1e-4  # [m] allowed overlap of contacts (pymunk's default, 0.1, assumes pixels)
+_ITERATIONS = 20  # contact-solver iterations per substep (pymunk's default is 10)
+
+
+# -- options ---------------------------------------------------------------------------------
+def _finite_number(value: Any, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{what} must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{what} must be finite, got {value!r}")
+    return v
+
+
+def _point(value: Any, what: str) -> tuple[float, float]:
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+        raise ValueError(f"{what} must be two numbers [x, y], got {value!r}")
+    if len(value) != 2:
+        raise ValueError(f"{what} must be two numbers [x, y], got {value!r}")
+    return _finite_number(value[0], what), _finite_number(value[1], what)
+
+
+@dataclass(frozen=True, slots=True)
+class Obstacle:
+    """A static obstacle: a circle (``center``, ``radius``) or a box (``center``, ``size`` =
+    (width, height) along its own axes, rotated by ``angle``) [m, rad]."""
+
+    kind: str  # "circle" or "box"
+    center: tuple[float, float]  # [m]
+    radius: float = 0.0  # circle radius [m]
+    size: tuple[float, float] = (0.0, 0.0)  # box (width, height) [m]
+    angle: float = 0.0  # box rotation, counter-clockwise [rad]
+
+    def to_dict(self) -> dict[str, Any]:
+        if self.kind == "circle":
+            return {"type": "circle", "center": list(self.center), "radius": self.radius}
+        return {
+            "type": "box",
+            "center": list(self.center),
+            "size": list(self.size),
+            "angle": self.angle,
+        }
+
+
+_OBSTACLE_KEYS = {
+    "circle": {"type", "center", "radius"},
+    "box": {"type", "center", "size", "angle"},
+}
+
+
+def parse_obstacles(obstacles: Any) -> tuple[Obstacle, ...]:
+    """Validate ``obstacles=``: a list of ``{"type": "circle", "center": [x, y], "radius": r}``
+    and ``{"type": "box", "center": [x, y], "size": [w, h], "angle": a}`` (``angle`` optional,
+    rad). Unknown keys raise ``TypeError``, bad values ``ValueError`` naming the obstacle."""
+    if obstacles is None:
+        return ()
+    if (
+        isinstance(obstacles, Mapping)
+        or not isinstance(obstacles, Sequence)
+        or isinstance(obstacles, (str, bytes))
+    ):
+        raise ValueError(f"obstacles must be a list of dicts, got {obstacles!r}")
+    out = []
+    for i, ob in enumerate(obstacles):
+        if isinstance(ob, Obstacle):
+            out.append(ob)
+            continue
+        if not isinstance(ob, Mapping):
+            raise ValueError(f"obstacles[{i}] must be a dict, got {ob!r}")
+        kind = ob.get("type")
+        if kind not in _OBSTACLE_KEYS:
+            raise ValueError(f"obstacles[{i}]['type'] must be 'circle' or 'box', got {kind!r}")
+        unknown = sorted(set(ob) - _OBSTACLE_KEYS[kind])
+        if unknown:
+            raise TypeError(
+                f"obstacles[{i}] ({kind}) got unknown key(s) {unknown}; "
+                f"valid: {sorted(_OBSTACLE_KEYS[kind])}"
+            )
+        if "center" not in ob:
+            raise ValueError(f"obstacles[{i}] needs a 'center' [x, y]")
+        center = _point(ob["center"], f"obstacles[{i}]['center']")
+        if kind == "circle":
+            if "radius" not in ob:
+                raise ValueError(f"obstacles[{i}] (circle) needs a 'radius' [m]")
+            r = _finite_number(ob["radius"], f"obstacles[{i}]['radius']")
+            if r <= 0:
+                raise ValueError(f"obstacles[{i}]['radius'] must be > 0 [m], got {r!r}")
+            out.append(Obstacle("circle", center, radius=r))
+        else:
+            if "size" not in ob:
+                raise ValueError(f"obstacles[{i}] (box) needs a 'size' [width, height]")
+            w, h = _point(ob["size"], f"obstacles[{i}]['size']")
+            if w <= 0 or h <= 0:
+                raise ValueError(
+                    f"obstacles[{i}]['size'] must be two numbers > 0 [m], got {ob['size']!r}"
+                )
+            a = _finite_number(ob.get("angle", 0.0), f"obstacles[{i}]['angle']")
+            out.append(Obstacle("box", center, size=(w, h), angle=a))
+    return tuple(out)
+
+
+def parse_arena(arena: Any) -> tuple[float, float]:
+    """Validate ``arena=``: a half-extent ``A`` (walls at ``x, y = ±A``) or a pair
+    ``[A_x, A_y]``, each > 0 [m]; ``math.inf`` means no walls."""
+    if isinstance(arena, (Sequence, np.ndarray)) and not isinstance(arena, (str, bytes)):
+        if len(arena) != 2:
+            raise ValueError(f"arena must be one half-extent or [A_x, A_y] [m], got {arena!r}")
+        vals = [arena[0], arena[1]]
+    else:
+        vals = [arena, arena]
+    out = []
+    for v in vals:
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+            raise ValueError(f"arena must be numbers > 0 [m] (half-extents), got {arena!r}")
+        f = float(v)
+        if not (f > 0) or math.isnan(f):
+            raise ValueError(f"arena half-extents must be > 0 [m] (or inf), got {arena!r}")
+        out.append(f)
+    return out[0], out[1]
+
+
+def footprint_size(footprint: Any, half_track: float) -> tuple[float, float]:
+    """``(length, width)`` of the collision box [m]: ``footprint`` or ``(2b, 2.2b)``."""
+    if footprint is None:
+        return 2.0 * half_track, 2.2 * half_track
+    length, width = _point(footprint, "footprint")
+    if length <= 0 or width <= 0:
+        raise ValueError(f"footprint must be [length, width] > 0 [m], got {footprint!r}")
+    return length, width
+
+
+def initial_state(pose: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+    """State rows ``(x, y, θ, 0, 0, v, 0, ω)`` from poses ``(N, 3)`` and ``(v, ω)`` ``(N, 2)``."""
+    pose = np.atleast_2d(np.asarray(pose, dtype=float))
+    vel = np.atleast_2d(np.asarray(velocity, dtype=float))
+    n = pose.shape[0]
+    z = np.zeros((n, 1))
+    return np.concatenate([pose, z, z, vel[:, :1], z, vel[:, 1:2]], axis=1)
+
+
+# -- the contact impulse (pure, on floats) ---------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class _Row:
+    """One robot's numbers as floats (the parameters of a row)."""
+
+    m: float
+    i_g: float
+    a: float
+    r: float
+    b: float
+    i_w: float
+    c_v: float
+    c_c: float
+    om_s: float
+    lim: float
+
+
+def contact_impulse(
+    u: float,
+    w: float,
+    om: float,
+    om_r: float,
+    om_l: float,
+    tau_r: float,
+    tau_l: float,
+    d_v: float,
+    d_w: float,
+    p: _Row,
+    j_max: float,
+    h: float,
+) -> tuple[float, float, float]:
+    """The chassis velocities ``(u⁺, w⁺, ω⁺)`` after one wheel-contact impulse step (module
+    docstring): ``(u, w, ω)`` after the pymunk substep, ``Ω_i`` the wheel spins before it,
+    torques saturated, ``j_max = µ_f m g h`` the Coulomb limit of the lateral impulse."""
+    r, b, m, a = p.r, p.b, p.m, p.a
+    # shaft friction τ_f(Ω) (rigid.shaft_friction) and k_i = I_w + h ∂τ_f/∂Ω (linearly implicit)
+    if p.c_c > 0.0:
+        th_r = math.tanh(om_r / p.om_s)
+        th_l = math.tanh(om_l / p.om_s)
+        f_r = p.c_v * om_r + p.c_c * th_r
+        f_l = p.c_v * om_l + p.c_c * th_l
+        k_r = p.i_w + h * (p.c_v + p.c_c * (1.0 - th_r * th_r) / p.om_s)
+        k_l = p.i_w + h * (p.c_v + p.c_c * (1.0 - th_l * th_l) / p.om_s)
+    else:
+        f_r, f_l = p.c_v * om_r, p.c_v * om_l
+        k_r = k_l = p.i_w + h * p.c_v
+    # A = M0 + Σ k_i/r² e_i e_iᵀ = [[a11, 0, a13], [0, m, m a], [a13, m a, a33]]
+    ma = m * a
+    i_0 = p.i_g + ma * a
+    rr = r * r
+    s_k = (k_r + k_l) / rr
+    a11 = m + s_k
+    a13 = b * (k_r - k_l) / rr
+    a33 = i_0 + b * b * s_k
+    # right-hand side without J: M0 ν' + Σ e_i [h n_i + k_i Ω_i]/r + h d
+    q_r = (h * (tau_r - f_r) + k_r * om_r) / r
+    q_l = (h * (tau_l - f_l) + k_l * om_l) / r
+    b1 = m * u + q_r + q_l + h * d_v
+    b2 = m * w + ma * om
+    b3 = ma * w + i_0 * om + b * (q_r - q_l) + h * d_w
+    # A⁻¹ by cofactors (A is symmetric positive definite)
+    c11 = m * a33 - ma * ma
+    c12 = ma * a13
+    c13 = -m * a13
+    c22 = a11 * a33 - a13 * a13
+    c23 = -a11 * ma
+    c33 = a11 * m
+    inv = 1.0 / (a11 * c11 + a13 * c13)
+    u1 = (c11 * b1 + c12 * b2 + c13 * b3) * inv
+    w1 = (c12 * b1 + c22 * b2 + c23 * b3) * inv
+    om1 = (c13 * b1 + c23 * b2 + c33 * b3) * inv
+    # lateral impulse J: cancel w⁺ within the Coulomb limit (A⁻¹ e_w = (c12, c22, c23)/det)
+    j = -w1 / c22  # J·inv
+    if -j_max * inv <= j <= j_max * inv:  # the tyres grip: the constraint holds exactly
+        return u1 + j * c12, 0.0, om1 + j * c23
+    j = (j_max if j > 0 else -j_max) * inv  # skid: Coulomb sliding friction
+    return u1 + j * c12, w1 + j * c22, om1 + j * c23
+
+
+def _row_params(robot: Any, i: int) -> _Row:
+    def get(name: str) -> float:
+        v = getattr(robot, name)
+        return float(v[i]) if isinstance(v, np.ndarray) and v.ndim else float(v)
+
+    return _Row(
+        m=get("mass"),
+        i_g=get("inertia"),
+        a=get("com_offset"),
+        r=get("wheel_radius"),
+        b=get("half_track"),
+        i_w=get("wheel_inertia"),
+        c_v=get("viscous_friction"),
+        c_c=get("coulomb_friction"),
+        om_s=get("coulomb_speed"),
+        lim=get("torque_limit"),
+    )
+
+
+# -- the engine --------------------------------------------------------------------------------
+class _World:
+    """One row's pymunk space: static walls and obstacles, and the chassis body."""
+
+    def __init__(self, arena: tuple[float, float], obstacles: tuple[Obstacle, ...]) -> None:
+        space = pymunk.Space()
+        space.gravity = (0.0, 0.0)
+        space.collision_slop = _SLOP
+        space.iterations = _ITERATIONS
+        static = space.static_body
+        shapes: list[pymunk.Shape] = []
+        ax, ay = arena
+        t = _WALL_THICKNESS
+        if math.isfinite(ax) and math.isfinite(ay):
+            for cx, cy, w, h in (
+                (ax + t / 2, 0.0, t, 2 * ay + 2 * t),
+                (-ax - t / 2, 0.0, t, 2 * ay + 2 * t),
+                (0.0, ay + t / 2, 2 * ax + 2 * t, t),
+                (0.0, -ay - t / 2, 2 * ax + 2 * t, t),
+            ):
+                shapes.append(_box(static, (cx, cy), (w, h), 0.0))
+        for ob in obstacles:
+            if ob.kind == "circle":
+                shapes.append(pymunk.Circle(static, ob.radius, ob.center))
+            else:
+                shapes.append(_box(static, ob.center, ob.size, ob.angle))
+        for s in shapes:
+            s.friction = _WALL_FRICTION
+            s.elasticity = 0.0
+        space.add(*shapes)
+        self.touched = False
+
+        def on_touch(arbiter: Any, space: Any, data: Any) -> Any:
+            self.touched = True
+            return True  # pymunk 6 wants a bool from pre_solve; pymunk 7 ignores it
+
+        if hasattr(space, "on_collision"):  # pymunk >= 7
+            space.on_collision(_ROBOT_TYPE, None, pre_solve=on_touch)
+        else:  # pragma: no cover - pymunk 6
+            handler = space.add_wildcard_collision_handler(_ROBOT_TYPE)  # type: ignore[attr-defined]
+            handler.pre_solve = on_touch
+        self.space = space
+        self.body: pymunk.Body | None = None
+        self.shape: pymunk.Shape | None = None
+        self.key: tuple[float, ...] = ()
+
+    def set_robot(self, p: _Row, size: tuple[float, float]) -> None:
+        """(Re)build the chassis if the robot changed (or after :meth:`forget_contacts`)."""
+        key = (p.m, p.i_g, p.a, *size)
+        if key == self.key:
+            return
+        if self.body is not None and self.shape is not None:
+            self.space.remove(self.body, self.shape)
+        body = pymunk.Body(p.m, p.i_g)
+        shape = pymunk.Poly.create_box(body, size)
+        shape.friction = 1.0
+        shape.elasticity = 0.0
+        shape.collision_type = _ROBOT_TYPE
+        self.space.add(body, shape)
+        body.center_of_gravity = (p.a, 0.0)
+        self.space.step(0.0)  # a no-op step: pymunk's wrapper checks the new body's mass once
+        self.body, self.shape, self.key = body, shape, key
+
+    def forget_contacts(self) -> None:
+        """Drop the engine's memory of a contact, so that the next step depends on the state
+        only: the contact cache (warm starting) and the body's position-correction velocity
+        (the solver's bias, which pymunk carries into the next substep). A new chassis is built
+        at the next :meth:`set_robot`."""
+        self.key = ()
+
+    def overlaps(self) -> bool:
+        """Whether the chassis, where it stands now, overlaps a wall or an obstacle."""
+        assert self.shape is not None
+        return any(q.shape is not None for q in self.space.shape_query(self.shape))
+
+
+def _box(body: Any, center: tuple[float, float], size: tuple[float, float], angle: float) -> Any:
+    c, s = math.cos(angle), math.sin(angle)
+    hw, hh = 0.5 * size[0], 0.5 * size[1]
+    verts = [
+        (center[0] + c * px - s * py, center[1] + s * px + c * py)
+        for px, py in ((-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh))
+    ]
+    return pymunk.Poly(body, verts)
+
+
+class PymunkPlant(Plant):
+    """The robot in pymunk with Coulomb tyres, walls and obstacles (module docstring).
+
+    Options: ``grip`` (µ_f > 0, default 1.0), ``obstacles`` (list of dicts,
+    :func:`parse_obstacles`), ``arena`` (half-extent(s) [m], default 100), ``footprint``
+    (``[length, width]`` [m], default ``[2b, 2.2b]``) and ``n_substeps`` (default 10).
+    """
+
+    name = "pymunk"
+    state_dim = STATE_DIM
+    options: ClassVar[dict[str, Any]] = {
+        "grip": 1.0,
+        "obstacles": None,
+        "arena": DEFAULT_ARENA,
+        "footprint": None,
+    }
+
+    def __init__(self, n_substeps: int | None = None, **options: Any) -> None:
+        super().__init__(n_substeps, **options)
+        grip = _finite_number(self.config["grip"], "grip (µ_f)")
+        if grip <= 0:
+            raise ValueError(f"grip (µ_f) must be > 0, got {grip!r}")
+        self.grip = grip
+        self.obstacles = parse_obstacles(self.config["obstacles"])
+        self.arena = parse_arena(self.config["arena"])
+        if self.config["footprint"] is not None:
+            footprint_size(self.config["footprint"], 1.0)  # validate now
+        #: call pymunk's C functions directly (False: its public API; same numbers, slower)
+        self.fast = True
+        #: ``(N,)`` bool: the rows whose chassis touched a wall or an obstacle in the last step
+        self.last_collision: np.ndarray | None = None
+        self._worlds: list[_World] = []
+        self._robot_cache: tuple[Any, Any] = (None, None)
+
+    @property
+    def substeps(self) -> int:
+        return DEFAULT_SUBSTEPS if self.n_substeps is None else self.n_substeps
+
+    # -- pickling: the engine is rebuilt on demand ------------------------------------------
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_worlds"] = []
+        state["_robot_cache"] = (None, None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
+    def _params(self, robot: Any, i: int) -> _Row:
+        if robot is self._robot_cache[0] and not isinstance(robot.mass, np.ndarray):
+            return self._robot_cache[1]
+        p = _row_params(robot, i)
+        if not isinstance(robot.mass, np.ndarray):  # a RobotParams: one robot on every row
+            self._robot_cache = (robot, p)
+        return p
+
+    def _world(self, i: int, p: _Row) -> _World:
+        while len(self._worlds) <= i:
+            self._worlds.append(_World(self.arena, self.obstacles))
+        w = self._worlds[i]
+        w.set_robot(p, footprint_size(self.config["footprint"], p.b))
+        return w
+
+    # -- plant API ------------------------------------------------------------------------
+    def initial_state(self, pose: np.ndarray, velocity: np.ndarray, robot: Any) -> np.ndarray:
+        s = initial_state(pose, velocity)
+        # the collision flags describe the newest state of the rows just set; the vector env
+        # sets one row at a time into a bigger batch, whose flags it leaves to ``step``
+        n = s.shape[0]
+        if self.last_collision is None or self.last_collision.shape[0] == n:
+            flags = np.zeros(n, dtype=bool)
+            for i in range(n):
+                p = self._params(robot, i)
+                wld = self._world(i, p)
+                self._place(wld, tuple(s[i].tolist()), p)
+                flags[i] = wld.overlaps()
+            self.last_collision = flags
+        return s
+
+    @staticmethod
+    def _place(wld: _World, s: tuple[float, ...], p: _Row) -> None:
+        body = wld.body
+        assert body is not None
+        th, u, w, om = s[TH], s[U], s[WLAT], s[OM]
+        c, sn = math.cos(th), math.sin(th)
+        body.angle = th  # angle first: setting it rotates the body about its centre of mass
+        body.position = (s[X], s[Y])
+        wa = w + p.a * om  # lateral velocity of the centre of mass
+        body.velocity = (c * u - sn * wa, sn * u + c * wa)
+        body.angular_velocity = om
+
+    def _step_row(
+        self,
+        i: int,
+        s: tuple[float, ...],
+        tau_r: float,
+        tau_l: float,
+        d_v: float,
+        d_w: float,
+        p: _Row,
+        dt: float,
+    ) -> tuple[tuple[float, ...], bool]:
+        wld = self._world(i, p)
+        body = wld.body
+        assert body is not None
+        self._place(wld, s, p)
+        n_sub = self.substeps
+        h = dt / n_sub
+        j_max = self.grip * p.m * _G * h
+        r, b, a = p.r, p.b, p.a
+        u, w, om = s[U], s[WLAT], s[OM]
+        phr, phl = s[PHR], s[PHL]
+        wld.touched = False
+        fast = _lib is not None and self.fast
+        if fast:
+            cb, cs = body._body, wld.space._space
+            step, get_v, set_v = _lib.cpSpaceStep, _lib.cpBodyGetVelocity, _lib.cpBodySetVelocity
+            get_om, set_om = _lib.cpBodyGetAngularVelocity, _lib.cpBodySetAngularVelocity
+            get_th = _lib.cpBodyGetAngle
+        for _ in range(n_sub):
+            om_r = (u + b * om) / r  # wheel spins (rolling holds at the start of a substep)
+            om_l = (u - b * om) / r
+            if fast:
+                step(cs, h)
+                v = get_v(cb)
+                vx, vy = v.x, v.y
+                om = get_om(cb)
+                th = get_th(cb)
+            else:
+                wld.space.step(h)
+                vx, vy = body.velocity
+                om = body.angular_velocity
+                th = body.angle
+            phr += h * om_r
+            phl += h * om_l
+            c, sn = math.cos(th), math.sin(th)
+            u = c * vx + sn * vy
+            w = -sn * vx + c * vy - a * om  # lateral velocity of P0
+            u, w, om = contact_impulse(u, w, om, om_r, om_l, tau_r, tau_l, d_v, d_w, p, j_max, h)
+            wa = w + a * om
+            if fast:
+                set_v(cb, (c * u - sn * wa, sn * u + c * wa))
+                set_om(cb, om)
+            else:
+                body.velocity = (c * u - sn * wa, sn * u + c * wa)
+                body.angular_velocity = om
+        x, y = body.position
+        touched = wld.touched
+        if touched:
+            wld.forget_contacts()
+        return (float(x), float(y), float(body.angle), phr, phl, u, w, om), touched
+
+    def step(
+        self, state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, robot: Any, dt: float
+    ) -> np.ndarray:
+        state = np.asarray(state, dtype=float)
+        tau = rigid.saturate(np.asarray(torque, dtype=float), robot)
+        d = np.zeros_like(tau) if disturbance is None else np.asarray(disturbance, dtype=float)
+        n = state.shape[0]
+        out = np.empty_like(state)
+        flags = np.zeros(n, dtype=bool)
+        for i in range(n):
+            p = self._params(robot, i)
+            row, flags[i] = self._step_row(
+                i,
+                tuple(state[i].tolist()),
+                float(tau[i, 0]),
+                float(tau[i, 1]),
+                float(d[i, 0]),
+                float(d[i, 1]),
+                p,
+                dt,
+            )
+            out[i] = row
+        self.last_collision = flags
+        return out
+
+    def observe(self, state: np.ndarray, robot: Any) -> dict[str, np.ndarray]:
+        u, w, om = state[:, U], state[:, WLAT], state[:, OM]
+        om_r, om_l = rigid.wheel_speeds(u, om, robot)
+        z = np.zeros_like(u)
+        return {
+            "velocity": np.stack([u, om], axis=-1),
+            "wheel_speeds": np.stack([om_r, om_l], axis=-1),
+            "slip": np.stack([w, z, z], axis=-1),
+        }
+
+    def step_scalar(
+        self,
+        s: tuple[float, ...],
+        torque: tuple[float, float],
+        disturbance: tuple[float, float],
+        robot: Any,
+        dt: float,
+    ) -> tuple[float, ...]:
+        p = self._params(robot, 0)
+        tr = min(max(torque[0], -p.lim), p.lim)
+        tl = min(max(torque[1], -p.lim), p.lim)
+        out, touched = self._step_row(0, s, tr, tl, disturbance[0], disturbance[1], p, dt)
+        self.last_collision = np.array([touched])
+        return out
+
+    def observe_scalar(self, s: tuple[float, ...], robot: Any) -> tuple[float, ...]:
+        u, om = s[U], s[OM]
+        om_r, om_l = rigid.wheel_speeds(u, om, robot)
+        return (u, om, om_r, om_l, s[WLAT], 0.0, 0.0)

@@ -1,0 +1,310 @@
+"""Agents: short seeded trainings, save/load round trip, load errors, residual wrapper, shipped."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import nh_envs  # noqa: F401
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("torch")
+
+import agents  # noqa: E402
+from agents.cli import main_train, parse_train_args  # noqa: E402
+from agents.load import AgentLoadError, load  # noqa: E402
+from agents.residual import ResidualWrapper  # noqa: E402
+from agents.training import AgentConfig, TrainArgs, load_config, train  # noqa: E402
+
+ENV_KW = {"duration": 1.0, "reference": "circle"}
+HYPER = {
+    "ppo": {
+        "n_steps": 64,
+        "batch_size": 64,
+        "n_epochs": 2,
+        "learning_rate": "lin_3e-4",
+        "policy_kwargs": {"net_arch": [16, 16], "log_std_init": -0.5},
+    },
+    "sac": {
+        "learning_starts": 64,
+        "batch_size": 32,
+        "buffer_size": 1000,
+        "train_freq": 1,
+        "gradient_steps": 1,
+        "policy_kwargs": {"net_arch": [16, 16]},
+    },
+    "td3": {
+        "learning_starts": 64,
+        "batch_size": 32,
+        "buffer_size": 1000,
+        "train_freq": 1,
+        "gradient_steps": 1,
+        "action_noise": {"sigma": 0.1},
+        "policy_kwargs": {"net_arch": [16, 16]},
+    },
+}
+
+
+def _config(tmp_path: Path, algo: str, **extra) -> Path:
+    cfg = {
+        "algo": algo,
+        "timesteps": 256,
+        "n_envs": 2,
+        "env_kwargs": {"randomize": {"payload": [1.0, 1.3], "reference": ["circle", "line"]}},
+        "hyperparams": HYPER[algo],
+        "eval": {"freq": 128, "episodes": 1, "scenarios": {"heldout": {}}},
+        "checkpoint_freq": 128,
+        **extra,
+    }
+    p = tmp_path / f"{algo}.yaml"
+    p.write_text(yaml.safe_dump(cfg))
+    return p
+
+
+def _train(tmp_path: Path, algo: str, out: str, seed: int = 0, **extra) -> Path:
+    cfg = _config(tmp_path, algo, **extra)
+    return train(
+        TrainArgs(
+            algo=algo,
+            env="nh_envs/Tracking-v0",
+            env_kwargs=ENV_KW,
+            config=str(cfg),
+            seed=seed,
+            out=str(tmp_path / out),
+            progress_bar=False,
+        )
+    )
+
+
+def _params(out: Path) -> list[np.ndarray]:
+    pol = load(out).model
+    return [p.detach().numpy().copy() for p in pol.parameters()]
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+def test_short_seeded_run_is_deterministic(tmp_path, algo):
+    a = _train(tmp_path, algo, "a")
+    b = _train(tmp_path, algo, "b")
+    pa, pb = _params(a), _params(b)
+    assert len(pa) == len(pb) > 0
+    for x, y in zip(pa, pb):
+        np.testing.assert_array_equal(x, y)
+    card = json.loads((a / "card.json").read_text())
+    assert card["algo"] == algo and card["seed"] == 0 and card["timesteps"] >= 256
+    assert card["randomize"]["payload"] == [1.0, 1.3]
+    assert set(card["final_eval"]["heldout"]) >= {"rmse_pos_ss", "torque_rate", "failed"}
+    assert len(card["eval_history"]) >= 2  # the periodic one at 128 steps and the final one
+    for f in ("model.zip", "vecnormalize.pkl", "learning_curve.png"):
+        assert (a / f).is_file()
+    assert list((a / "checkpoints").glob("model_*_steps.zip"))
+    if algo == "ppo":  # a different seed gives a different model
+        c = _train(tmp_path, algo, "c", seed=1)
+        assert any(not np.array_equal(x, y) for x, y in zip(pa, _params(c)))
+
+
+def test_save_load_predict_round_trip(tmp_path):
+    out = _train(tmp_path, "ppo", "rt")
+    pol = agents.load(out)
+    assert pol.observation_mode == "task" and pol.tasks == ("tracking",)
+    assert pol.wrap_env("env") == "env"  # not residual: the env as is
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    env = gym.make("nh_envs/Tracking-v0", **ENV_KW)
+    obs, _ = env.reset(seed=5)
+    venv = VecNormalize.load(
+        str(out / "vecnormalize.pkl"),
+        DummyVecEnv([lambda: gym.make("nh_envs/Tracking-v0", **ENV_KW)]),
+    )
+    model = PPO.load(str(out / "model.zip"))
+    batch = np.stack([obs, obs * 0.5])
+    expected, _ = model.predict(venv.normalize_obs(batch), deterministic=True)
+    got, state = pol.predict(batch, state=None, episode_start=np.ones(2, bool))
+    np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-7)
+    assert state is None
+    single, _ = pol.predict(obs)
+    assert single.shape == (2,)
+    # it plugs into the evaluation harness by path
+    from nh_envs.evaluation import evaluate
+
+    res = evaluate(str(out), "nh_envs/Tracking-v0", ENV_KW, episodes=2, seed=1_000_000)
+    assert [e.status for e in res.episodes] in (
+        ["ok", "ok"],
+        ["ok", "failed"],
+        ["failed", "ok"],
+        ["failed", "failed"],
+    )
+
+
+def test_load_errors_name_the_file_and_the_problem(tmp_path):
+    out = _train(tmp_path, "ppo", "err")
+    with pytest.raises(AgentLoadError, match="no such agent directory"):
+        load(tmp_path / "nowhere")
+    card = out / "card.json"
+    good = card.read_text()
+    card.write_text("{not json")
+    with pytest.raises(AgentLoadError, match=r"card\.json: corrupt"):
+        load(out)
+    bad = json.loads(good)
+    bad["format"] = 999
+    card.write_text(json.dumps(bad))
+    with pytest.raises(AgentLoadError, match="card format 999"):
+        load(out)
+    bad = json.loads(good)
+    bad["versions"]["stable_baselines3"] = "1.8.0"
+    card.write_text(json.dumps(bad))
+    with pytest.raises(AgentLoadError, match="stable-baselines3 1.8.0"):
+        load(out)
+    card.write_text(good)
+    (out / "vecnormalize.pkl").write_bytes(b"garbage")
+    with pytest.raises(AgentLoadError, match=r"vecnormalize\.pkl: corrupt"):
+        load(out)
+    (out / "vecnormalize.pkl").unlink()
+    with pytest.raises(AgentLoadError, match=r"vecnormalize\.pkl: missing"):
+        load(out)
+    (out / "model.zip").write_bytes(b"not a zip")
+    with pytest.raises(AgentLoadError, match=r"model\.zip: corrupt"):
+        load(out)
+    (out / "model.zip").unlink()
+    with pytest.raises(AgentLoadError, match=r"model\.zip: missing"):
+        load(out)
+
+
+def test_config_and_cli_errors(tmp_path):
+    with pytest.raises(TypeError, match="unknown key.*'learning'"):
+        AgentConfig.from_dict({"learning": 1})
+    p = tmp_path / "x.yaml"
+    p.write_text("algo: sac\n")
+    with pytest.raises(ValueError, match="for algo 'sac'"):
+        load_config(p, "ppo", "tracking")
+    with pytest.raises(FileNotFoundError, match="no such file"):
+        load_config(tmp_path / "missing.yaml", "ppo", "tracking")
+    with pytest.raises(SystemExit):
+        parse_train_args(["--algo", "ppo", "--env-kwargs", "{bad"])
+    with pytest.raises(SystemExit):
+        parse_train_args(["--algo", "a2c"])
+    args = parse_train_args(["--algo", "ppo", "--seed", "3", "--env-kwargs", '{"duration": 2}'])
+    assert args.seed == 3 and args.env_kwargs == {"duration": 2}
+    assert args.argv == ("--algo", "ppo", "--seed", "3", "--env-kwargs", '{"duration": 2}')
+    for algo, task in (
+        ("ppo", "tracking"),
+        ("ppo", "parking"),
+        ("sac", "tracking"),
+        ("td3", "tracking"),
+    ):
+        assert load_config(None, algo, task).algo == algo  # the shipped configs parse
+
+
+def test_cli_trains_and_records_the_command(tmp_path):
+    cfg = _config(tmp_path, "ppo")
+    out = tmp_path / "cli"
+    argv = [
+        "--algo",
+        "ppo",
+        "--config",
+        str(cfg),
+        "--env-kwargs",
+        json.dumps(ENV_KW),
+        "--timesteps",
+        "128",
+        "--eval-freq",
+        "0",
+        "--checkpoint-freq",
+        "0",
+        "--out",
+        str(out),
+        "--no-progress",
+    ]
+    assert main_train(argv) == 0
+    card = json.loads((out / "card.json").read_text())
+    assert card["command"].startswith("nh-envs train --algo ppo --config")
+    assert card["timesteps"] == 128
+    assert not (out / "checkpoints").exists()
+
+
+def _residual_vs_baseline(kw, steps=150):
+    from baselines.base import make_baseline
+
+    env = ResidualWrapper(gym.make("nh_envs/Tracking-v0", **kw), "backstepping", scale=0.3)
+    ref = gym.make("nh_envs/Tracking-v0", observation="measurement", **kw)
+    base = make_baseline("backstepping", ref)
+    obs_r, info_r = env.reset(seed=7)
+    obs_b, info_b = ref.reset(seed=7)
+    start = np.ones(1, bool)
+    for _ in range(steps):
+        a_b, _ = base.predict(obs_b[None], episode_start=start)
+        start = np.zeros(1, bool)
+        np.testing.assert_array_equal(info_r["baseline_action"], a_b[0])
+        obs_r, _, t1, tr1, info_r = env.step(np.zeros(2))
+        obs_b, _, t2, tr2, info_b = ref.step(a_b[0])
+        np.testing.assert_array_equal(info_r["measurement_vector"], info_b["measurement_vector"])
+        assert (t1, tr1) == (t2, tr2)
+        if t1 or tr1:
+            break
+    return env
+
+
+def test_residual_with_zero_correction_is_the_baseline():
+    env = _residual_vs_baseline({"reference": "circle", "mismatch": {"mass": 1.4}})
+    _residual_vs_baseline(
+        {
+            "randomize": {
+                "payload": [1.0, 1.5],
+                "wheel_radius": [0.9, 1.1],
+                "reference": ["random_spline", "circle"],
+            }
+        }
+    )
+    # a correction moves the torque by at most scale · τ_max per wheel
+    env.reset(seed=1)
+    base = env._base_action.copy()
+    _, _, _, _, info = env.step(np.array([1.0, -1.0]))
+    applied = np.asarray(info["measurement"]["torque"]) / env.unwrapped.true_robot.torque_limit
+    np.testing.assert_allclose(applied, np.clip(base + [0.3, -0.3], -1, 1), atol=1e-6)
+    with pytest.raises(ValueError, match="scale"):
+        ResidualWrapper(gym.make("nh_envs/Tracking-v0"), scale=-1)
+    with pytest.raises(ValueError, match="'task' observation"):
+        ResidualWrapper(gym.make("nh_envs/Tracking-v0", observation="measurement"))
+
+
+def test_residual_agent_trains_loads_and_wraps(tmp_path):
+    out = _train(tmp_path, "ppo", "res", residual={"baseline": "backstepping", "scale": 0.2})
+    pol = load(out)
+    assert pol.residual == {"baseline": "backstepping", "scale": 0.2, "gains": {}}
+    wrapped = pol.wrap_env(gym.make("nh_envs/Tracking-v0", **ENV_KW))
+    assert isinstance(wrapped, ResidualWrapper) and wrapped.scale == 0.2
+
+
+def test_imports_stay_light():
+    code = (
+        "import sys, nh_envs, baselines, agents; "
+        "bad = [m for m in ('torch', 'stable_baselines3', 'pymunk') if m in sys.modules]; "
+        "print(bad); sys.exit(1 if bad else 0)"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_shipped_agents_load_and_run():
+    ships = agents.shipped()
+    if not ships:
+        pytest.skip("no shipped agents in agents/pretrained yet")
+    for name, path in ships.items():
+        pol = agents.load(name)
+        assert pol.path == path and pol.observation_mode == "task"
+        card = pol.card
+        kw = {k: v for k, v in card["env_kwargs"].items()}
+        kw["duration"] = 0.5
+        env = pol.wrap_env(gym.make(card["env_id"], **kw))
+        obs, _ = env.reset(seed=1_000_000)
+        for _ in range(10):
+            act, _ = pol.predict(obs[None])
+            assert act.shape == (1, 2) and np.all(np.abs(act) <= 1.0)
+            obs, *_ = env.step(act[0])

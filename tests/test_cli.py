@@ -1,0 +1,151 @@
+"""The nh-envs CLI: list, eval (table and JSON), bench on the smoke suite end to end, play to a
+GIF, the train delegation, and the error messages on bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import sys
+
+import pytest
+
+from nh_envs.cli import main
+from nh_envs.suites import get_suite
+
+TRACK = "nh_envs/Tracking-v0"
+
+
+def _run(capsys, *argv):
+    rc = main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_list(capsys):
+    rc, out, _ = _run(capsys, "list")
+    assert rc == 0
+    for word in (TRACK, "nh_envs/Parking-v0", "backstepping", "default", "smoke", "agents:"):
+        assert word in out
+    rc, out, _ = _run(capsys, "list", "--json")
+    doc = json.loads(out)
+    assert TRACK in doc["env_ids"] and "smoke" in doc["suites"]
+    assert "backstepping" in {b["name"] for b in doc["baselines"]}
+
+
+def test_eval_table_and_json(capsys):
+    kw = json.dumps({"duration": 2.0})
+    rc, out, _ = _run(capsys, "eval", "--policy", "backstepping", "--env", TRACK,
+                      "--env-kwargs", kw, "--episodes", "2", "--seed", "7")
+    assert rc == 0
+    assert "rmse_pos_ss" in out and "mean" in out and "95% lo" in out
+    rc, out, _ = _run(capsys, "eval", "--policy", "backstepping", "--env", TRACK,
+                      "--env-kwargs", kw, "--episodes", "2", "--seed", "7", "--json")
+    assert rc == 0
+    doc = json.loads(out)
+    assert [e["seed"] for e in doc["episodes"]] == [7, 8]
+    assert doc["summary"]["rmse_pos"]["lo"] <= doc["summary"]["rmse_pos"]["mean"]
+    rc, out, _ = _run(capsys, "eval", "--policy", "backstepping", "--env", "nh_envs/Parking-v0",
+                      "--env-kwargs", kw, "--episodes", "1")
+    assert rc == 0 and "not applicable" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["eval", "--policy", "backstepping", "--env", "nh_envs/Nope-v0"], "unknown env id"),
+        (["eval", "--policy", "backstepping", "--env", TRACK, "--env-kwargs", "{duration: 2"],
+         "not valid JSON"),
+        (["eval", "--policy", "backstepping", "--env", TRACK, "--env-kwargs", "[1, 2]"],
+         "must be a JSON object"),
+        (["eval", "--policy", "backstepping", "--env", TRACK, "--env-kwargs", '{"bogus": 1}'],
+         "bogus"),
+        (["eval", "--policy", "backstepping", "--env", TRACK, "--env-kwargs",
+          '{"dt": -1}'], "dt"),
+        (["eval", "--policy", "no_such_policy", "--env", TRACK], "unknown policy"),
+        (["bench", "--suite", "no_such_suite"], "unknown suite"),
+        (["bench", "--suite", "missing_file.yaml"], "does not exist"),
+        (["bench", "--suite", "smoke", "--policies", "no_such_policy"], "unknown policy"),
+        (["bench", "--suite", "smoke", "--scenarios", "nope"], "unknown scenario"),
+        (["play", "--policy", "backstepping", "--env", TRACK, "--video", "out.avi"],
+         ".gif or .mp4"),
+    ],
+)
+def test_clear_errors(capsys, argv, message):
+    rc, out, err = _run(capsys, *argv)
+    assert rc == 2
+    assert message in err and "error:" in err
+    assert "Traceback" not in err
+
+
+def test_bad_arguments_are_argparse_errors(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["eval", "--policy", "backstepping", "--env", TRACK, "--episodes", "0"])
+    assert exc.value.code == 2
+    assert "integer >= 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["frobnicate"])
+
+
+@pytest.mark.parametrize("cmd", ["list", "eval", "bench", "play"])
+def test_every_command_has_help(capsys, cmd):
+    with pytest.raises(SystemExit) as exc:
+        main([cmd, "--help"])
+    assert exc.value.code == 0
+    assert "usage: nh-envs" in capsys.readouterr().out
+
+
+def test_train_without_rl_extra_names_the_install(capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "torch", None)  # import torch -> ImportError
+    rc, _, err = _run(capsys, "train", "--algo", "ppo")
+    assert rc == 2 and "pip install 'nh-envs[rl]'" in err
+
+
+def test_play_writes_a_gif(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    out = tmp_path / "ep.gif"
+    rc, stdout, err = _run(capsys, "play", "--policy", "backstepping", "--env", TRACK,
+                           "--env-kwargs", '{"duration": 1.0}', "--video", str(out),
+                           "--fps", "10")
+    assert rc == 0, err
+    from PIL import Image
+
+    with Image.open(out) as im:
+        assert im.n_frames >= 5 and im.size == (600, 600)
+
+
+def test_bench_smoke_end_to_end(tmp_path, capsys):
+    """`nh-envs bench --suite smoke`: CSV, Markdown (a row per policy and scenario, ranked),
+    plots and run.json."""
+    out = tmp_path / "results"
+    rc, _, err = _run(capsys, "bench", "--suite", "smoke", "--policies", "all", "--out",
+                      str(out), "--n-jobs", "2")
+    assert rc == 0, err
+    for name in ("leaderboard.csv", "leaderboard.md", "run.json", "plots/rmse_pos.png"):
+        assert (out / name).is_file(), name
+    with open(out / "leaderboard.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    run = json.loads((out / "run.json").read_text())
+    policies = [p["name"] for p in run["policies"]]
+    scenarios = [sc.name for sc in get_suite("smoke")]
+    assert {(r["scenario"], r["policy"]) for r in rows} == {
+        (s, p) for s in scenarios for p in policies
+    }
+    ranked = [r for r in rows if r["status"] == "ok"]
+    assert ranked and all(float(r["rank"]) >= 1 for r in ranked)
+    for s in scenarios:  # rank 1 exists in each scenario some policy runs
+        ranks = [float(r["rank"]) for r in ranked if r["scenario"] == s]
+        assert not ranks or min(ranks) == 1.0
+    md = (out / "leaderboard.md").read_text()
+    assert "mean rank" in md
+    table = md.split("## Every metric")[1].split("\n## ")[0]
+    for s in scenarios:
+        for p in policies:
+            assert f"| {s} | {p} |" in table
+    plotted = {sc for sc in scenarios if any(r["scenario"] == sc for r in ranked)}
+    for sc in plotted:
+        for kind in ("trajectory", "error", "torque"):
+            assert (out / "plots" / f"{sc}_{kind}.png").is_file()
+    assert run["suite"] == "smoke" and run["seeds"] and run["versions"]["numpy"]
+    assert "bench --suite smoke" in run["command"]
+    assert "git_commit" in run and os.path.isabs(run["argv"][0]) or run["argv"]
