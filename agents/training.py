@@ -256,9 +256,29 @@ def make_env_fn(env_id: str, env_kwargs: Mapping[str, Any], residual: ResidualCo
             from .residual import ResidualWrapper
 
             env = ResidualWrapper(env, residual.baseline, residual.scale, residual.gains)
-        return Monitor(env)
+        return Monitor(_lean_info(env))
 
     return thunk
+
+
+_TRAINING_INFO_KEYS = ("position_error", "heading_error", "numerical_failure")
+
+
+def _lean_info(env: Any) -> Any:
+    """Keep only the scalar info keys in training: SB3's ``DummyVecEnv`` deep-copies every
+    step's infos, and the full measurement dict made that ≈ 10 % of a PPO run."""
+    import gymnasium as gym
+
+    class LeanInfo(gym.Wrapper):  # type: ignore[type-arg]
+        def reset(self, **kw: Any) -> Any:
+            obs, info = self.env.reset(**kw)
+            return obs, {k: info[k] for k in _TRAINING_INFO_KEYS if k in info}
+
+        def step(self, action: Any) -> Any:
+            obs, r, term, trunc, info = self.env.step(action)
+            return obs, r, term, trunc, {k: info[k] for k in _TRAINING_INFO_KEYS if k in info}
+
+    return LeanInfo(env)
 
 
 def _schedule(value: Any) -> Any:
@@ -450,8 +470,10 @@ def plot_learning_curve(
     monitor_rows: Sequence[tuple[int, float]],
     history: Sequence[dict[str, Any]],
     title: str,
+    compare: Mapping[str, Mapping[str, Mapping[str, float]]] | None = None,
 ) -> None:
-    """Episode return against timesteps, and the evaluation's steady-state error."""
+    """Episode return against timesteps, and the evaluation's steady-state error (dashed: the
+    comparison baselines on the same episodes)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -470,9 +492,18 @@ def plot_learning_curve(
     axes[0].set_ylabel("training episode return")
     if history:
         ts = [h["timesteps"] for h in history]
-        for sc in history[0]["metrics"]:
+        for i, sc in enumerate(history[0]["metrics"]):
             ys = [h["metrics"][sc]["rmse_pos_ss"] * 1000 for h in history]
-            axes[1].plot(ts, ys, "o-", label=sc)
+            axes[1].plot(ts, ys, "o-", color=f"C{i}", label=sc)
+            for b, res in (compare or {}).items():
+                if sc in res:
+                    axes[1].axhline(
+                        res[sc]["rmse_pos_ss"] * 1000,
+                        color=f"C{i}",
+                        ls="--",
+                        lw=0.8,
+                        label=f"{b}: {sc}",
+                    )
         axes[1].set_yscale("log")
         axes[1].legend(fontsize=7)
     axes[1].set_xlabel("env steps")
@@ -610,6 +641,7 @@ def train(args: TrainArgs) -> Path:
         monitor_rows,
         history,
         f"{name}: {cfg.algo} on {args.env}, seed {args.seed}",
+        compare,
     )
     venv.close()
     return out

@@ -140,8 +140,8 @@ def cmd_list(args: argparse.Namespace) -> int:
     else:
         print(f"  (none{': ' + note if note else ''})")
     print("suites:")
-    for s, n in suites.items():
-        print(f"  {s:24s} {n} scenarios")
+    for suite, count in suites.items():
+        print(f"  {suite:24s} {count} scenarios")
     return 0
 
 
@@ -160,7 +160,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     try:
         res = evaluate(spec, args.env, kw, episodes=args.episodes, seed=args.seed,
                        n_jobs=args.n_jobs, keep_series=False,
-                       progress=bar.update if bar is not None else None)
+                       progress=bar.update if bar is not None else False)
     finally:
         if bar is not None:
             bar.close()

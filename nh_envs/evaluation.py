@@ -208,7 +208,7 @@ def run_episode(
     extra = {} if render_mode is None else {"render_mode": render_mode}
     env = make_env(job.env_id, dict(job.env_kwargs), spec.observation_mode, **extra)
     try:
-        base = env.unwrapped
+        base: Any = env.unwrapped
         task = base.config.task
         if not spec.applicable(task):
             return _not_applicable(

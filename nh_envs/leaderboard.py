@@ -151,7 +151,7 @@ def rank_entries(entries: Sequence[Entry]) -> None:
 def summary(entries: Sequence[Entry], policies: Sequence[str]) -> list[dict[str, Any]]:
     """Per policy: mean rank, scenarios ranked, wins, failed episodes, n/a and error cells;
     sorted by mean rank (unranked policies last)."""
-    rows = []
+    rows: list[dict[str, Any]] = []
     for pol in policies:
         mine = [e for e in entries if e.policy == pol]
         ranked = [e for e in mine if e.ranked]

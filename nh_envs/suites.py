@@ -147,6 +147,8 @@ SLIP_SCENARIOS: list[Scenario] = [
                  description=f"flexible plant ε = {eps:g}, lemniscate at ≈ 1 m/s peak")
         for tag, eps in (("1e-4", 1e-4), ("1e-3", 1e-3), ("1e-2", 1e-2))
     ),
+    Scenario("slip_lemniscate_eps1e-2", "nh_envs/SlipLemniscate2021-v0", {"epsilon": 1e-2},
+             _SEEDS3, "slip", "003 §4's path following at ε = 1e-2 (slip-aware law's regime)"),
     *(
         Scenario(f"flex_eps{tag}_lowgrip", _T, {**_FAST_LEM, "plant": "flexible",
                                                 "epsilon": eps, "grip": _LOW_GRIP,

@@ -98,6 +98,7 @@ class NonholonomicVectorEnv(VectorEnv):
             seeds = list(seed)
         self._autoreset = np.zeros(n, dtype=bool)
         self._started = True
+        self._collision: np.ndarray | None = None
         if self._looped:
             res = [e.reset(seed=s, options=options) for e, s in zip(self._envs, seeds)]
             self._last_obs = np.stack([o for o, _ in res])
@@ -124,14 +125,27 @@ class NonholonomicVectorEnv(VectorEnv):
         for i in rows:
             ep = new_episode(cfg, self.task, self._rngs[i], options)
             self._episodes[i] = ep
-            self._state[i] = self.plant.initial_state(
-                np.array([ep.pose]), np.array([ep.velocity]), robot
-            )[0]
             mem = self.task.new_memory(ep.pose[0], ep.pose[1])
             self._mem[i] = mem[0] if mem else 0.0
+        poses = np.array([self._episodes[i].pose for i in rows])
+        vels = np.array([self._episodes[i].velocity for i in rows])
+        self._state[rows] = self.plant.initial_state(poses, vels, robot)
+        flags = getattr(self.plant, "last_collision", None)
+        if flags is not None:
+            if self._collision is None:
+                self._collision = np.zeros(self.num_envs, dtype=bool)
+            flags = np.asarray(flags, dtype=bool).reshape(-1)
+            # the plant flags a start overlap when it places the whole batch; an autoreset
+            # row starts without contact (the presets' starts never overlap, tested)
+            self._collision[rows] = flags if flags.shape[0] == len(rows) else False
         self._k[rows] = 0
         self._prev_action[rows] = 0.0
         self._torque[rows] = 0.0
+
+    def _plant_collision(self, n: int) -> np.ndarray | None:
+        """The plant's ``last_collision`` after a batched step, as an ``(n,)`` bool array."""
+        c = getattr(self.plant, "last_collision", None)
+        return None if c is None else np.asarray(c, dtype=bool).reshape(n).copy()
 
     # -- step -------------------------------------------------------------------------
     def step(
@@ -170,6 +184,7 @@ class NonholonomicVectorEnv(VectorEnv):
         else:
             dist = np.zeros((n, 2))
         new_state = self.plant.step(self._state, torque, dist, robot, cfg.dt)
+        self._collision = self._plant_collision(n)
         finite = self.plant.is_finite(new_state)
         failed = active & ~finite
         ok = active & finite
@@ -188,9 +203,8 @@ class NonholonomicVectorEnv(VectorEnv):
         )
         rewards = np.where(ok, rewards, 0.0)
         terminated = ok & (rho > self.task.max_error)
-        collision = getattr(self.plant, "last_collision", None)
-        if collision is not None and self._template.collision_terminates:
-            terminated |= ok & np.asarray(collision, dtype=bool)
+        if self._collision is not None and self._template.collision_terminates:
+            terminated |= ok & self._collision
         terminated |= failed
         done = self._k >= cfg.max_steps
         if isinstance(self.task, PathFollowingTask) and not self.task.path.closed:
@@ -273,9 +287,8 @@ class NonholonomicVectorEnv(VectorEnv):
             "position_error": self._true_errors[0].copy(),
             "heading_error": self._true_errors[1].copy(),
         }
-        collision = getattr(self.plant, "last_collision", None)
-        if collision is not None:
-            info["collision"] = np.asarray(collision, dtype=bool).copy()
+        if self._collision is not None:
+            info["collision"] = self._collision.copy()
         return obs, info
 
     # -- the looped fallback (randomize=) -------------------------------------------------

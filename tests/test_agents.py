@@ -292,19 +292,25 @@ def test_imports_stay_light():
     assert r.returncode == 0, r.stdout + r.stderr
 
 
-def test_shipped_agents_load_and_run():
+def test_shipped_agents_load_and_run_the_smoke_suite():
     ships = agents.shipped()
     if not ships:
         pytest.skip("no shipped agents in agents/pretrained yet")
+    from nh_envs.evaluation import evaluate
+    from nh_envs.suites import get_suite
+
+    smoke = get_suite("smoke")
     for name, path in ships.items():
         pol = agents.load(name)
         assert pol.path == path and pol.observation_mode == "task"
-        card = pol.card
-        kw = {k: v for k, v in card["env_kwargs"].items()}
-        kw["duration"] = 0.5
-        env = pol.wrap_env(gym.make(card["env_id"], **kw))
-        obs, _ = env.reset(seed=1_000_000)
-        for _ in range(10):
-            act, _ = pol.predict(obs[None])
-            assert act.shape == (1, 2) and np.all(np.abs(act) <= 1.0)
-            obs, *_ = env.step(act[0])
+        ran = 0
+        for sc in smoke:
+            if nh_envs.ENV_IDS[sc.env_id]["task"] not in pol.tasks:
+                continue
+            res = evaluate(
+                name, sc.env_id, sc.env_kwargs, episodes=1, seed=sc.seeds[0], keep_series=False
+            )
+            assert [e.status for e in res.episodes] in (["ok"], ["failed"]), res.episodes
+            assert np.isfinite(res.episodes[0].metrics["rmse_pos"])
+            ran += 1
+        assert ran >= 1, f"{name}: no smoke scenario runs its task(s) {pol.tasks}"

@@ -354,3 +354,48 @@ def test_ranking_failures_first_then_headline_with_ties():
     assert summ["a"]["mean_rank"] == pytest.approx(1.75)
     assert summ["b"]["mean_rank"] == pytest.approx(2.0) and summ["b"]["wins"] == 1
     assert summ["c"]["scenarios"] == 1 and summ["c"]["not_applicable"] == 1
+
+
+class NaNAfter(ConstantPolicy):
+    """Diverges after a few steps (a NaN action): the episode fails, it does not crash."""
+
+    def __init__(self):
+        super().__init__()
+        self.k = 0
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        self.k += 1
+        action, state = super().predict(observation, state, episode_start, deterministic)
+        return (action * np.nan if self.k > 10 else action), state
+
+
+def test_a_non_finite_action_fails_the_episode():
+    (ep,) = evaluate(NaNAfter(), "nh_envs/Tracking-v0", SHORT, episodes=1).episodes
+    assert ep.status == "failed" and ep.steps == 10 and "non-finite" in ep.reason
+    assert ep.metrics["failed"] == 1.0 and math.isfinite(ep.metrics["rmse_pos"])
+
+
+def test_plots_from_series(tmp_path, monkeypatch):
+    from nh_envs import plots
+
+    res = evaluate(ConstantPolicy(), "nh_envs/Tracking-v0", SHORT, episodes=1)
+    series = {"const": res.episodes[0].series}
+    for fn in (plots.plot_trajectories, plots.plot_errors, plots.plot_torques):
+        path = fn("demo", series, str(tmp_path / f"{fn.__name__}.png"))
+        assert (tmp_path / f"{fn.__name__}.png").stat().st_size > 1000, path
+    import sys
+
+    monkeypatch.setitem(sys.modules, "matplotlib.figure", None)
+    with pytest.raises(ImportError, match=r"pip install 'nh-envs\[plots\]'"):
+        plots.plot_errors("demo", series, str(tmp_path / "x.png"))
+
+
+def test_harness_imports_no_torch_matplotlib_or_pygame():
+    import subprocess
+    import sys
+
+    code = ("import sys, nh_envs.evaluation, nh_envs.leaderboard, nh_envs.cli, nh_envs.suites; "
+            "print([m for m in ('torch', 'stable_baselines3', 'matplotlib', 'pygame', 'pymunk') "
+            "if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

@@ -169,7 +169,7 @@ def test_low_grip_sharp_turn_skids_where_rigid_cannot():
     assert np.all(hi_obs[:, 4] == 0.0)
     assert np.max(np.hypot(*(hi[:, :2] - rig[:, :2]).T)) < 0.02
     # low grip: the robot skids (measured: max |w| = 0.67 m/s) and leaves the rigid path by
-    # more than half a metre (measured: 0.79 m at 2 s)
+    # more than half a metre (measured: 0.78 m at 2 s)
     assert np.max(np.abs(lo_obs[:, 4])) > 0.5
     assert np.hypot(*(lo[-1, :2] - rig[-1, :2])) > 0.5
     # the friction limit caps the lateral acceleration near µ_f g (measured max v ω 1.95 m/s²,
@@ -391,3 +391,48 @@ def test_determinism_and_pickle_while_in_contact():
     b = plant.step_scalar(s, (3.0, 2.0), (0.0, 0.0), u.true_robot, DT)
     assert a == b
     pickle.loads(pickle.dumps(plant))  # the plant alone pickles too (spaces rebuilt)
+
+
+# -- suite rows and the leaderboard's sim-to-sim gap ---------------------------------------------
+def test_suite_pymunk_rows_pair_with_rigid_rows():
+    from nh_envs import leaderboard, suites
+
+    rows = suites.get_suite("default")
+    pairs = leaderboard.sim_to_sim_pairs(rows)
+    assert [p.name for _, p in pairs] == [
+        "pymunk_circle",
+        "pymunk_lemniscate",
+        "pymunk_spline_9001",
+        "pymunk_path_lemniscate",
+        "pymunk_parking",
+    ]
+    for rig, pym in pairs:
+        assert pym.name == f"pymunk_{rig.name}" and pym.seeds == rig.seeds
+        assert pym.group == "pymunk" and "plant" not in rig.env_kwargs
+    assert all(sc.group == "pymunk" for sc in suites.PYMUNK_SCENARIOS)
+    assert "parking_obstacles" in {sc.name for sc in rows}
+
+
+def test_leaderboard_reports_the_sim_to_sim_gap(tmp_path):
+    from nh_envs import leaderboard
+    from nh_envs.policies import resolve_policy
+    from nh_envs.suites import Scenario
+
+    kw = {"reference": "circle", "radius": 1.0, "speed": 0.5, "duration": 2.0}
+    rig = Scenario("c", "nh_envs/Tracking-v0", kw, (1000, 1001), "reference")
+    pym = Scenario(
+        "pymunk_c", "nh_envs/Tracking-v0", {**kw, "plant": "pymunk"}, (1000, 1001), "pymunk"
+    )
+    res = leaderboard.run_bench("t", [rig, pym], [resolve_policy("backstepping")])
+    gaps = leaderboard.sim_to_sim_gap(res.entries, res.scenarios, ["backstepping"])
+    assert len(gaps) == 1
+    g = gaps[0]
+    by = {e.scenario: e for e in res.entries}
+    assert g["rigid_value"] == by["c"].stats["rmse_pos_ss"][0]
+    assert g["pymunk_value"] == by["pymunk_c"].stats["rmse_pos_ss"][0]
+    assert g["gap"] == g["pymunk_value"] - g["rigid_value"] and g["gap"] != 0.0
+    md = tmp_path / "lb.md"
+    leaderboard.write_markdown(res, str(md), "test")
+    text = md.read_text()
+    assert "## Sim-to-sim gap" in text
+    assert f"| c | backstepping | {leaderboard._fmt(g['rigid_value'])} |" in text

@@ -1,7 +1,7 @@
 # Residual PPO correcting backstepping (agents.residual.ResidualWrapper, correction <= 0.3 τ_max)
 # under payload, geometry and slip randomization. The shipped agent `residual_backstepping`.
 algo: ppo
-timesteps: 400000
+timesteps: 300000
 n_envs: 8
 residual: {baseline: backstepping, scale: 0.3}
 env_kwargs:
@@ -9,7 +9,7 @@ env_kwargs:
   duration: 20.0
   randomize:
     reference: [random_spline, circle, lemniscate, figure_eight]
-    speed: [0.2, 0.5]
+    speed: [0.2, 0.7]
     radius: [0.8, 2.0]
     scale: [1.0, 2.0]
     extent: [2.0, 3.5]
@@ -19,10 +19,10 @@ env_kwargs:
     wheel_radius: [0.88, 1.12]
     half_track: [0.88, 1.12]
     viscous_friction: [0.0, 0.02]
-    coulomb_friction: [0.0, 0.05]
+    coulomb_friction: [0.0, 0.12]
     plant: [rigid, flexible]
     epsilon: [1.0e-4, 1.0e-2]      # slip
-    grip: [0.5, 1.0]
+    grip: [0.3, 1.0]
     disturbance: [0.0, 1.0]
 hyperparams:
   n_steps: 256
@@ -44,5 +44,7 @@ eval:
   scenarios:
     heldout: {}
     spline_nominal: {randomize: null, reference: random_spline, seed: 3}
+    payload_lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0, mismatch: {mass: 1.5, inertia: 1.5}}
+    flex_lowgrip: {randomize: null, reference: lemniscate, scale: 1.5, period: 15.0, plant: flexible, epsilon: 1.0e-2, grip: 0.3}
   baselines: [backstepping]
 checkpoint_freq: 100000

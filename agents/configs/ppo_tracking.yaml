@@ -3,14 +3,14 @@
 # of shared/spec/benchmarks.md (PPO [128, 128], n_steps 256 x 8 envs, batch 256, 10 epochs,
 # lr 3e-4 decaying linearly, log_std_init -0.5, VecNormalize).
 algo: ppo
-timesteps: 500000
+timesteps: 400000
 n_envs: 8
 env_kwargs:
   reference: random_spline
   duration: 20.0
   randomize:                       # training ranges (nh_envs.randomization); eval seeds held out
     reference: [random_spline, circle, lemniscate, figure_eight]
-    speed: [0.2, 0.5]              # mean reference speed [m/s]
+    speed: [0.2, 0.7]              # mean reference speed [m/s]
     radius: [0.8, 2.0]             # circle radius [m]
     scale: [1.0, 2.0]              # lemniscate / figure-eight half-width [m]
     extent: [2.0, 3.5]             # random-spline extent [m]
@@ -20,10 +20,10 @@ env_kwargs:
     wheel_radius: [0.88, 1.12]     # factor on the true wheel radius
     half_track: [0.88, 1.12]       # factor on the true half track
     viscous_friction: [0.0, 0.02]  # true c_v [N m s]
-    coulomb_friction: [0.0, 0.05]  # true c_c [N m]
+    coulomb_friction: [0.0, 0.12]  # true c_c [N m]
     plant: [rigid, flexible]
     epsilon: [1.0e-4, 1.0e-2]      # flexible plant, log-uniform
-    grip: [0.5, 1.0]               # flexible plant
+    grip: [0.3, 1.0]               # flexible plant (µ_f)
     disturbance: [0.0, 1.0]        # x (5 N, 0.5 N m) band-limited noise
 hyperparams:
   n_steps: 256
@@ -45,5 +45,7 @@ eval:
   scenarios:
     heldout: {}                                        # training ranges, held-out seeds
     spline_nominal: {randomize: null, reference: random_spline, seed: 3}
+    payload_lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0, mismatch: {mass: 1.5, inertia: 1.5}}
+    flex_lowgrip: {randomize: null, reference: lemniscate, scale: 1.5, period: 15.0, plant: flexible, epsilon: 1.0e-2, grip: 0.3}
   baselines: [backstepping]
 checkpoint_freq: 100000

@@ -166,6 +166,7 @@ def _lazy(module: str, cls: str) -> Callable[..., Plant]:
 PLANTS: dict[str, Callable[..., Plant]] = {
     "rigid": RigidPlant,
     "pymunk": _lazy("pymunk_plant", "PymunkPlant"),
+    "flexible": _lazy("flexible", "FlexiblePlant"),
 }
 
 

@@ -153,16 +153,6 @@ class Obstacle:
     size: tuple[float, float] = (0.0, 0.0)  # box (width, height) [m]
     angle: float = 0.0  # box rotation, counter-clockwise [rad]
 
-    def to_dict(self) -> dict[str, Any]:
-        if self.kind == "circle":
-            return {"type": "circle", "center": list(self.center), "radius": self.radius}
-        return {
-            "type": "box",
-            "center": list(self.center),
-            "size": list(self.size),
-            "angle": self.angle,
-        }
-
 
 _OBSTACLE_KEYS = {
     "circle": {"type", "center", "radius"},
@@ -523,17 +513,26 @@ class PymunkPlant(Plant):
             self.last_collision = flags
         return s
 
-    @staticmethod
-    def _place(wld: _World, s: tuple[float, ...], p: _Row) -> None:
+    def _place(self, wld: _World, s: tuple[float, ...], p: _Row) -> None:
+        """Overwrite the chassis from the state row (the plant is a function of the state)."""
         body = wld.body
         assert body is not None
         th, u, w, om = s[TH], s[U], s[WLAT], s[OM]
         c, sn = math.cos(th), math.sin(th)
-        body.angle = th  # angle first: setting it rotates the body about its centre of mass
-        body.position = (s[X], s[Y])
         wa = w + p.a * om  # lateral velocity of the centre of mass
-        body.velocity = (c * u - sn * wa, sn * u + c * wa)
-        body.angular_velocity = om
+        vel = (c * u - sn * wa, sn * u + c * wa)
+        # angle first: setting it rotates the body about its centre of mass
+        if _lib is not None and self.fast:
+            cb = body._body
+            _lib.cpBodySetAngle(cb, th)
+            _lib.cpBodySetPosition(cb, (s[X], s[Y]))
+            _lib.cpBodySetVelocity(cb, vel)
+            _lib.cpBodySetAngularVelocity(cb, om)
+        else:
+            body.angle = th
+            body.position = (s[X], s[Y])
+            body.velocity = vel
+            body.angular_velocity = om
 
     def _step_row(
         self,
