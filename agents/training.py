@@ -125,6 +125,10 @@ class AgentConfig:
     eval: EvalConfig = field(default_factory=EvalConfig)
     residual: ResidualConfig | None = None
     checkpoint_freq: int = 100_000  # env steps between checkpoints (0: none)
+    #: potential-based shaping added to the env's reward in training only (Ng, Harada & Russell
+    #: 1999: F = γ Φ(s') − Φ(s) leaves the optimal policy unchanged), Φ = −distance · ρ with ρ
+    #: the env's ``position_error`` [m]; ``None``: the env's reward as is
+    reward_shaping: dict[str, float] | None = None
     notes: str = ""
 
     def __post_init__(self) -> None:
@@ -146,6 +150,12 @@ class AgentConfig:
         if "eval" in d:
             _check_keys(f"{where}.eval", d["eval"] or {}, EvalConfig)
             d["eval"] = EvalConfig(**(d["eval"] or {}))
+        if d.get("reward_shaping") is not None:
+            rs = dict(d["reward_shaping"])
+            bad = sorted(set(rs) - {"distance"})
+            if bad:
+                raise TypeError(f"{where}.reward_shaping got unknown key(s) {bad}; valid: distance")
+            d["reward_shaping"] = {"distance": float(rs.get("distance", 0.0))}
         if d.get("residual") is not None:
             _check_keys(f"{where}.residual", d["residual"], ResidualConfig)
             d["residual"] = ResidualConfig(**d["residual"])
@@ -242,7 +252,13 @@ def _jsonable(x: Any) -> Any:
 
 
 # -- env construction -------------------------------------------------------------------------
-def make_env_fn(env_id: str, env_kwargs: Mapping[str, Any], residual: ResidualConfig | None) -> Any:
+def make_env_fn(
+    env_id: str,
+    env_kwargs: Mapping[str, Any],
+    residual: ResidualConfig | None,
+    shaping: Mapping[str, float] | None = None,
+    gamma: float = 0.99,
+) -> Any:
     """A thunk for one training env (a ``Monitor``-wrapped ``gym.make``, residual if asked)."""
 
     def thunk() -> Any:
@@ -256,6 +272,8 @@ def make_env_fn(env_id: str, env_kwargs: Mapping[str, Any], residual: ResidualCo
             from .residual import ResidualWrapper
 
             env = ResidualWrapper(env, residual.baseline, residual.scale, residual.gains)
+        if shaping:
+            env = _shaped(env, float(shaping["distance"]), gamma)
         return Monitor(_lean_info(env))
 
     return thunk
@@ -279,6 +297,28 @@ def _lean_info(env: Any) -> Any:
             return obs, r, term, trunc, {k: info[k] for k in _TRAINING_INFO_KEYS if k in info}
 
     return LeanInfo(env)
+
+
+def _shaped(env: Any, k: float, gamma: float) -> Any:
+    """Potential-based shaping F = γ Φ(s') − Φ(s), Φ = −k ρ (``AgentConfig.reward_shaping``)."""
+    import gymnasium as gym
+
+    class DistanceShaping(gym.Wrapper):  # type: ignore[type-arg]
+        def reset(self, **kw: Any) -> Any:
+            obs, info = self.env.reset(**kw)
+            self._phi = -k * float(info["position_error"])
+            return obs, info
+
+        def step(self, action: Any) -> Any:
+            obs, r, term, trunc, info = self.env.step(action)
+            err = info.get("position_error", math.nan)
+            if math.isfinite(err):
+                phi = 0.0 if term else -k * float(err)  # Φ(terminal) = 0
+                r = float(r) + gamma * phi - self._phi
+                self._phi = phi
+            return obs, r, term, trunc, info
+
+    return DistanceShaping(env)
 
 
 def _schedule(value: Any) -> Any:
@@ -566,15 +606,18 @@ def train(args: TrainArgs) -> Path:
     tb = str(out / "tb") if args.tensorboard else None
 
     set_random_seed(args.seed)
+    gamma = float(cfg.hyperparams.get("gamma", 0.99))
     venv: Any = DummyVecEnv(
-        [make_env_fn(args.env, env_kwargs, cfg.residual) for _ in range(cfg.n_envs)]
+        [
+            make_env_fn(args.env, env_kwargs, cfg.residual, cfg.reward_shaping, gamma)
+            for _ in range(cfg.n_envs)
+        ]
     )
     randomize = None
     try:
         randomize = venv.envs[0].unwrapped.randomize
     except AttributeError:
         pass
-    gamma = float(cfg.hyperparams.get("gamma", 0.99))
     nz = cfg.normalize
     if nz.enabled:
         venv = VecNormalize(
@@ -589,6 +632,7 @@ def train(args: TrainArgs) -> Path:
     history: list[dict[str, Any]] = []
     callbacks = _make_callbacks(model, venv, cfg, args, args.env, env_kwargs, task, out, history)
 
+    load_start = os.getloadavg()[0]
     t0, c0 = time.perf_counter(), time.process_time()
     model.learn(total_timesteps=cfg.timesteps, callback=callbacks, progress_bar=args.progress_bar)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
@@ -622,6 +666,10 @@ def train(args: TrainArgs) -> Path:
         "n_envs": cfg.n_envs,
         "wall_time_s": round(wall, 1),
         "cpu_time_s": round(cpu, 1),  # this process's CPU time (the envs run in-process)
+        # the machine's 1-minute load average at the start and the end of training (wall time
+        # on a shared machine exceeds the CPU time when the load is above the core count)
+        "load_average": [round(load_start, 2), round(os.getloadavg()[0], 2)],
+        "cpu_count": os.cpu_count(),
         "steps_per_second": round(model.num_timesteps / max(wall, 1e-9), 1),
         "eval_wall_time_s": round(eval_wall, 1),
         "torch_threads": torch.get_num_threads(),
@@ -633,6 +681,7 @@ def train(args: TrainArgs) -> Path:
         "final_eval": _jsonable(final),
         "baseline_eval": _jsonable(compare),
         "eval_history": _jsonable(history),
+        "train_episodes": [[t, round(r, 2)] for t, r in monitor_rows],  # (env steps, return)
         "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
     (out / "card.json").write_text(json.dumps(card, indent=2) + "\n")

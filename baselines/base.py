@@ -21,6 +21,7 @@ env's *nominal* robot, never the plant's perturbed truth.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections.abc import Callable, Sequence
 from typing import Any, ClassVar, TypeVar
 
@@ -116,6 +117,8 @@ class Baseline:
         self.gains = self._make_gains(gains)
         self._state: dict[str, np.ndarray] | None = None
         self._n = 0
+        #: rows whose law produced a non-finite torque this episode (zero torque was sent)
+        self.diverged = np.zeros(0, dtype=bool)
 
     # -- gains --------------------------------------------------------------------------
     def _make_gains(self, gains: dict[str, Any]) -> Any:
@@ -177,11 +180,26 @@ class Baseline:
         if self._state is None or n != self._n:
             self._n = n
             self._state = self.initial_state(n)
+            self.diverged = np.zeros(n, dtype=bool)
         elif episode_start is not None:
             rows = np.flatnonzero(np.asarray(episode_start, dtype=bool).reshape(-1))
             if rows.size:
                 self.reset(rows)
+                self.diverged[rows] = False
         torque = self.act(obs, self._state)
+        bad = ~np.all(np.isfinite(torque), axis=1)
+        if bad.any():
+            # a law that diverged numerically (e.g. adaptive weights under saturation) commands
+            # zero torque on those rows instead of handing the env a NaN; it is reported
+            rows = np.flatnonzero(bad)
+            warnings.warn(
+                f"baseline {self.name!r} produced non-finite torques in env rows "
+                f"{rows.tolist()}; commanding zero torque there",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+            self.diverged[rows] = True
+            torque = np.where(bad[:, None], 0.0, torque)
         action = np.clip(torque / self.nominal.torque_limit, -1.0, 1.0).astype(np.float32)
         return (action[0] if single else action), state
 

@@ -36,6 +36,7 @@ import numpy as np
 
 from . import metrics as _m
 from .policies import PolicySpec, not_applicable_errors, resolve_policy
+from .suites import EVAL_SEED_BASE
 
 __all__ = [
     "EpisodeResult",
@@ -87,8 +88,11 @@ class EpisodeResult:
     def row(self) -> dict[str, Any]:
         """A flat dict (scenario, policy, seed, status, steps, every metric, reason)."""
         out: dict[str, Any] = {
-            "scenario": self.scenario, "policy": self.policy, "seed": self.seed,
-            "status": self.status, "steps": self.steps,
+            "scenario": self.scenario,
+            "policy": self.policy,
+            "seed": self.seed,
+            "status": self.status,
+            "steps": self.steps,
         }
         for k in _m.METRICS:
             out[k] = self.metrics.get(k, math.nan)
@@ -116,9 +120,7 @@ class EvalResult:
     def summary(self, seed: int = 0) -> dict[str, tuple[float, float, float]]:
         """Per metric: ``(mean, lo, hi)`` with a 95 % bootstrap interval over the episodes."""
         rows = self.metrics()
-        return {
-            k: _m.bootstrap_ci([r[k] for r in rows], seed=seed) for k in _m.METRICS
-        }
+        return {k: _m.bootstrap_ci([r[k] for r in rows], seed=seed) for k in _m.METRICS}
 
     def rows(self) -> list[dict[str, Any]]:
         return [e.row() for e in self.episodes]
@@ -279,8 +281,14 @@ def _rollout(
         step_cost_us=cost_ns / 1000.0 / max(steps, 1),
     )
     return EpisodeResult(
-        job.scenario, job.spec.name, job.seed, "failed" if failed else "ok", mets,
-        series if job.keep_series else None, reason, steps,
+        job.scenario,
+        job.spec.name,
+        job.seed,
+        "failed" if failed else "ok",
+        mets,
+        series if job.keep_series else None,
+        reason,
+        steps,
     )
 
 
@@ -342,7 +350,7 @@ def evaluate(
     env_id: str,
     env_kwargs: Mapping[str, Any] | None = None,
     episodes: int = 10,
-    seed: int = 0,
+    seed: int = EVAL_SEED_BASE,
     n_jobs: int = 1,
     *,
     keep_series: bool = True,
@@ -351,6 +359,9 @@ def evaluate(
     progress: bool | Callable[[int], Any] = False,
 ) -> EvalResult:
     """Evaluate ``policy`` on ``episodes`` episodes of ``env_id`` seeded ``seed, seed + 1, ...``.
+
+    The default seed is :data:`nh_envs.suites.EVAL_SEED_BASE` (1000): seeds below it are for
+    tuning and training.
 
     ``policy``: a :class:`~nh_envs.policies.PolicySpec`, a baseline or shipped agent name, a
     path to an agent, or any object with SB3's ``predict`` (its ``observation_mode`` attribute

@@ -47,12 +47,28 @@ __all__ = [
 
 #: the columns of the Markdown table (all metrics are in the CSV)
 LEADERBOARD_METRICS = (
-    "rmse_pos_ss", "rmse_pos", "max_pos", "rmse_heading", "rmse_vel", "effort", "saturation",
-    "torque_rate", "peak_slip", "success", "failed", "step_cost_us",
+    "rmse_pos_ss",
+    "rmse_pos",
+    "max_pos",
+    "rmse_heading",
+    "rmse_vel",
+    "effort",
+    "saturation",
+    "torque_rate",
+    "peak_slip",
+    "success",
+    "failed",
+    "step_cost_us",
 )
 _UNITS = {
-    "rmse_pos_ss": "m", "rmse_pos": "m", "max_pos": "m", "rmse_heading": "rad", "effort": "N²m²",
-    "torque_rate": "N m", "peak_slip": "m/s", "step_cost_us": "µs",
+    "rmse_pos_ss": "m",
+    "rmse_pos": "m",
+    "max_pos": "m",
+    "rmse_heading": "rad",
+    "effort": "N²m²",
+    "torque_rate": "N m",
+    "peak_slip": "m/s",
+    "step_cost_us": "µs",
 }
 
 
@@ -108,8 +124,9 @@ def aggregate(
             errs = [e for e in eps if e.status == "error"]
             runs = [e for e in eps if e.applicable]
             if errs:
-                entries.append(Entry(sc.name, sc.group, pol, "error", len(eps),
-                                     reason=errs[0].reason))
+                entries.append(
+                    Entry(sc.name, sc.group, pol, "error", len(eps), reason=errs[0].reason)
+                )
             elif not runs:
                 reason = eps[0].reason if eps else "not run"
                 entries.append(Entry(sc.name, sc.group, pol, "n/a", reason=reason))
@@ -119,8 +136,18 @@ def aggregate(
                     for k in _m.METRICS
                 }
                 fails = [e for e in runs if e.status == "failed"]
-                entries.append(Entry(sc.name, sc.group, pol, "ok", len(runs), len(fails), stats,
-                                     reason=fails[0].reason if fails else ""))
+                entries.append(
+                    Entry(
+                        sc.name,
+                        sc.group,
+                        pol,
+                        "ok",
+                        len(runs),
+                        len(fails),
+                        stats,
+                        reason=fails[0].reason if fails else "",
+                    )
+                )
     rank_entries(entries)
     return entries
 
@@ -155,15 +182,17 @@ def summary(entries: Sequence[Entry], policies: Sequence[str]) -> list[dict[str,
     for pol in policies:
         mine = [e for e in entries if e.policy == pol]
         ranked = [e for e in mine if e.ranked]
-        rows.append({
-            "policy": pol,
-            "mean_rank": (sum(e.rank for e in ranked) / len(ranked)) if ranked else math.nan,
-            "scenarios": len(ranked),
-            "wins": sum(1 for e in ranked if e.rank == 1.0),
-            "failed_episodes": sum(e.failed for e in mine),
-            "not_applicable": sum(1 for e in mine if e.status == "n/a"),
-            "errors": sum(1 for e in mine if e.status == "error"),
-        })
+        rows.append(
+            {
+                "policy": pol,
+                "mean_rank": (sum(e.rank for e in ranked) / len(ranked)) if ranked else math.nan,
+                "scenarios": len(ranked),
+                "wins": sum(1 for e in ranked if e.rank == 1.0),
+                "failed_episodes": sum(e.failed for e in mine),
+                "not_applicable": sum(1 for e in mine if e.status == "n/a"),
+                "errors": sum(1 for e in mine if e.status == "error"),
+            }
+        )
     rows.sort(key=lambda r: (math.isnan(r["mean_rank"]), r["mean_rank"], r["policy"]))
     return rows
 
@@ -172,17 +201,22 @@ def summary(entries: Sequence[Entry], policies: Sequence[str]) -> list[dict[str,
 def sim_to_sim_pairs(scenarios: Sequence[Scenario]) -> list[tuple[Scenario, Scenario]]:
     """``(rigid row, pymunk row)`` pairs: a ``plant="pymunk"`` row and the row with the same env
     id, seeds and kwargs on the rigid plant (the ``pymunk_*`` rows of the default suite)."""
+
     def key(sc: Scenario) -> str:
         kw = {k: v for k, v in sc.env_kwargs.items() if k != "plant"}
         return json.dumps([sc.env_id, list(sc.seeds), kw], sort_keys=True, default=str)
 
     rigid = {key(sc): sc for sc in scenarios if sc.env_kwargs.get("plant", "rigid") == "rigid"}
-    return [(rigid[key(sc)], sc) for sc in scenarios
-            if sc.env_kwargs.get("plant") == "pymunk" and key(sc) in rigid]
+    return [
+        (rigid[key(sc)], sc)
+        for sc in scenarios
+        if sc.env_kwargs.get("plant") == "pymunk" and key(sc) in rigid
+    ]
 
 
-def sim_to_sim_gap(entries: Sequence[Entry], scenarios: Sequence[Scenario],
-                   policies: Sequence[str]) -> list[dict[str, Any]]:
+def sim_to_sim_gap(
+    entries: Sequence[Entry], scenarios: Sequence[Scenario], policies: Sequence[str]
+) -> list[dict[str, Any]]:
     """Per pair and policy: the headline metric on each plant, the gap (pymunk − rigid) and
     the failed episodes on each; pairs where the policy did not run on both are left out."""
     cell = {(e.scenario, e.policy): e for e in entries}
@@ -193,9 +227,19 @@ def sim_to_sim_gap(entries: Sequence[Entry], scenarios: Sequence[Scenario],
             if a is None or b is None or a.status != "ok" or b.status != "ok":
                 continue
             ra, rb = a.stats[_m.HEADLINE][0], b.stats[_m.HEADLINE][0]
-            rows.append({"rigid": rig.name, "pymunk": pym.name, "policy": pol, "rigid_value": ra,
-                         "pymunk_value": rb, "gap": rb - ra, "rigid_failed": a.failed,
-                         "pymunk_failed": b.failed, "episodes": b.episodes})
+            rows.append(
+                {
+                    "rigid": rig.name,
+                    "pymunk": pym.name,
+                    "policy": pol,
+                    "rigid_value": ra,
+                    "pymunk_value": rb,
+                    "gap": rb - ra,
+                    "rigid_failed": a.failed,
+                    "pymunk_failed": b.failed,
+                    "episodes": b.episodes,
+                }
+            )
     return rows
 
 
@@ -217,8 +261,15 @@ def run_bench(
     jobs = iter_jobs(scenarios, policies, keep_series="first")
     episodes = run_jobs(jobs, n_jobs, errors="record", progress=progress)
     entries = aggregate(episodes, scenarios, names)
-    return BenchResult(suite, list(scenarios), list(policies), episodes, entries,
-                       time.perf_counter() - t0, list(notes))
+    return BenchResult(
+        suite,
+        list(scenarios),
+        list(policies),
+        episodes,
+        entries,
+        time.perf_counter() - t0,
+        list(notes),
+    )
 
 
 # -- writing ----------------------------------------------------------------------------------
@@ -249,8 +300,15 @@ def write_csv(entries: Sequence[Entry], path: str) -> None:
         w = csv.writer(fh)
         w.writerow(cols)
         for e in entries:
-            row: list[Any] = [e.scenario, e.group, e.policy, e.status,
-                              "" if not e.ranked else f"{e.rank:g}", e.episodes, e.failed]
+            row: list[Any] = [
+                e.scenario,
+                e.group,
+                e.policy,
+                e.status,
+                "" if not e.ranked else f"{e.rank:g}",
+                e.episodes,
+                e.failed,
+            ]
             for k in _m.METRICS:
                 st = e.stats.get(k)
                 row += ["", "", ""] if st is None else [repr(v) for v in st]
@@ -262,9 +320,7 @@ def _md_escape(s: str) -> str:
     return s.replace("|", "\\|").replace("\n", " ")
 
 
-def write_markdown(
-    res: BenchResult, path: str, command: str, plots: Sequence[str] = ()
-) -> None:
+def write_markdown(res: BenchResult, path: str, command: str, plots: Sequence[str] = ()) -> None:
     """``leaderboard.md``: the summary of mean ranks, the headline pivot and the full table."""
     names = [p.name for p in res.policies]
     seeds = sorted({s for sc in res.scenarios for s in sc.seeds})
@@ -281,20 +337,29 @@ def write_markdown(
     ]
     for note in res.notes:
         lines += [f"> {note}", ""]
-    lines += ["## Summary: mean rank per policy", "",
-              "Each policy's mean rank is over the scenarios it can run ('scenarios ranked'): "
-              "compare policies with similar coverage.", "",
-              "| policy | mean rank | scenarios ranked | wins | failed episodes | n/a | errors |",
-              "|---|---:|---:|---:|---:|---:|---:|"]
+    lines += [
+        "## Summary: mean rank per policy",
+        "",
+        "Each policy's mean rank is over the scenarios it can run ('scenarios ranked'): "
+        "compare policies with similar coverage.",
+        "",
+        "| policy | mean rank | scenarios ranked | wins | failed episodes | n/a | errors |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
     for r in summary(res.entries, names):
         mr = "–" if math.isnan(r["mean_rank"]) else f"{r['mean_rank']:.2f}"
-        lines.append(f"| {r['policy']} | {mr} | {r['scenarios']} | {r['wins']} | "
-                     f"{r['failed_episodes']} | {r['not_applicable']} | {r['errors']} |")
+        lines.append(
+            f"| {r['policy']} | {mr} | {r['scenarios']} | {r['wins']} | "
+            f"{r['failed_episodes']} | {r['not_applicable']} | {r['errors']} |"
+        )
     cell = {(e.scenario, e.policy): e for e in res.entries}
-    lines += ["", f"## `{_m.HEADLINE}` [m] per scenario (mean; rank in brackets; "
-              "F = failed episodes)", "",
-              "| scenario | group | " + " | ".join(names) + " |",
-              "|---|---|" + "---:|" * len(names)]
+    lines += [
+        "",
+        f"## `{_m.HEADLINE}` [m] per scenario (mean; rank in brackets; F = failed episodes)",
+        "",
+        "| scenario | group | " + " | ".join(names) + " |",
+        "|---|---|" + "---:|" * len(names),
+    ]
     for sc in res.scenarios:
         cells = []
         for p in names:
@@ -309,22 +374,34 @@ def write_markdown(
         lines.append(f"| {sc.name} | {sc.group} | " + " | ".join(cells) + " |")
     gaps = sim_to_sim_gap(res.entries, res.scenarios, names)
     if gaps:
-        lines += ["", f"## Sim-to-sim gap: `{_m.HEADLINE}` [m] on the pymunk plant − on the "
-                  "rigid plant (same scenario and seeds; F = failed episodes)", "",
-                  "| scenario | policy | rigid | pymunk | gap | F rigid | F pymunk |",
-                  "|---|---|---:|---:|---:|---:|---:|"]
+        lines += [
+            "",
+            f"## Sim-to-sim gap: `{_m.HEADLINE}` [m] on the pymunk plant − on the "
+            "rigid plant (same scenario and seeds; F = failed episodes)",
+            "",
+            "| scenario | policy | rigid | pymunk | gap | F rigid | F pymunk |",
+            "|---|---|---:|---:|---:|---:|---:|",
+        ]
         for g in gaps:
-            lines.append(f"| {g['rigid']} | {g['policy']} | {_fmt(g['rigid_value'])} | "
-                         f"{_fmt(g['pymunk_value'])} | {_fmt(g['gap'])} | {g['rigid_failed']} | "
-                         f"{g['pymunk_failed']} |")
+            lines.append(
+                f"| {g['rigid']} | {g['policy']} | {_fmt(g['rigid_value'])} | "
+                f"{_fmt(g['pymunk_value'])} | {_fmt(g['gap'])} | {g['rigid_failed']} | "
+                f"{g['pymunk_failed']} |"
+            )
     head = [f"{k} [{_UNITS[k]}]" if k in _UNITS else k for k in LEADERBOARD_METRICS]
-    lines += ["", "## Every metric (mean [95 % interval] over the seeds)", "",
-              "| scenario | policy | rank | " + " | ".join(head) + " |",
-              "|---|---|---:|" + "---:|" * len(head)]
+    lines += [
+        "",
+        "## Every metric (mean [95 % interval] over the seeds)",
+        "",
+        "| scenario | policy | rank | " + " | ".join(head) + " |",
+        "|---|---|---:|" + "---:|" * len(head),
+    ]
     for e in res.entries:
         if e.status == "ok":
-            vals = [_cell(e.stats[k], ci=k not in ("failed", "step_cost_us"))
-                    for k in LEADERBOARD_METRICS]
+            vals = [
+                _cell(e.stats[k], ci=k not in ("failed", "step_cost_us"))
+                for k in LEADERBOARD_METRICS
+            ]
             lines.append(f"| {e.scenario} | {e.policy} | {e.rank:g} | " + " | ".join(vals) + " |")
         else:
             vals = [e.status] + [""] * (len(head) - 1)
@@ -346,12 +423,19 @@ def write_markdown(
                 hit = [p for p in plots if os.path.basename(p) == f"{sc.name}_{kind}.png"]
                 links.append(f"[{kind}]({hit[0]})" if hit else "–")
             lines.append(f"| {sc.name} | " + " | ".join(links) + " |")
-    lines += ["", "## Scenarios", "", "| scenario | env id | kwargs | seeds | description |",
-              "|---|---|---|---|---|"]
+    lines += [
+        "",
+        "## Scenarios",
+        "",
+        "| scenario | env id | kwargs | seeds | description |",
+        "|---|---|---|---|---|",
+    ]
     for sc in res.scenarios:
         kw = json.dumps(sc.env_kwargs, sort_keys=True)
-        lines.append(f"| {sc.name} | `{sc.env_id}` | `{_md_escape(kw)}` | "
-                     f"{', '.join(map(str, sc.seeds))} | {_md_escape(sc.description)} |")
+        lines.append(
+            f"| {sc.name} | `{sc.env_id}` | `{_md_escape(kw)}` | "
+            f"{', '.join(map(str, sc.seeds))} | {_md_escape(sc.description)} |"
+        )
     with open(path, "w", encoding="utf-8") as fh:
         fh.write("\n".join(lines) + "\n")
 
@@ -359,8 +443,9 @@ def write_markdown(
 def _git(*args: str) -> str | None:
     here = os.path.dirname(os.path.abspath(__file__))
     try:
-        out = subprocess.run(["git", *args], cwd=here, capture_output=True, text=True,
-                             timeout=10, check=True)
+        out = subprocess.run(
+            ["git", *args], cwd=here, capture_output=True, text=True, timeout=10, check=True
+        )
     except (OSError, subprocess.SubprocessError):
         return None
     return out.stdout.strip()
@@ -370,8 +455,16 @@ def _versions() -> dict[str, str]:
     import importlib.metadata as md
 
     out = {"python": platform.python_version(), "platform": platform.platform()}
-    for dist in ("nh-envs", "numpy", "gymnasium", "matplotlib", "pygame", "pymunk",
-                 "stable-baselines3", "torch"):
+    for dist in (
+        "nh-envs",
+        "numpy",
+        "gymnasium",
+        "matplotlib",
+        "pygame",
+        "pymunk",
+        "stable-baselines3",
+        "torch",
+    ):
         try:
             out[dist] = md.version(dist)
         except md.PackageNotFoundError:
@@ -391,10 +484,16 @@ def write_run_json(
         "suite": res.suite,
         "scenarios": [sc.to_dict() for sc in res.scenarios],
         "seeds": {sc.name: list(sc.seeds) for sc in res.scenarios},
-        "policies": [{"name": p.name, "kind": p.kind, "observation_mode": p.observation_mode,
-                      "tasks": None if p.tasks is None else list(p.tasks),
-                      "source": p.source if isinstance(p.source, str) else type(p.source).__name__}
-                     for p in res.policies],
+        "policies": [
+            {
+                "name": p.name,
+                "kind": p.kind,
+                "observation_mode": p.observation_mode,
+                "tasks": None if p.tasks is None else list(p.tasks),
+                "source": p.source if isinstance(p.source, str) else type(p.source).__name__,
+            }
+            for p in res.policies
+        ],
         "git_commit": commit,
         "git_dirty": None if dirty is None else bool(dirty),
         "versions": _versions(),
@@ -402,10 +501,14 @@ def write_run_json(
         "cpu_count": os.cpu_count(),
         "wall_time_s": round(res.wall_time_s, 2),
         "episodes": len(res.episodes),
-        "status_counts": {s: sum(1 for e in res.episodes if e.status == s)
-                          for s in ("ok", "failed", "not_applicable", "error")},
-        "errors": [{"scenario": e.scenario, "policy": e.policy, "seed": e.seed,
-                    "reason": e.reason} for e in res.errors],
+        "status_counts": {
+            s: sum(1 for e in res.episodes if e.status == s)
+            for s in ("ok", "failed", "not_applicable", "error")
+        },
+        "errors": [
+            {"scenario": e.scenario, "policy": e.policy, "seed": e.seed, "reason": e.reason}
+            for e in res.errors
+        ],
         "notes": res.notes,
         "headline_metric": _m.HEADLINE,
     }
@@ -440,11 +543,11 @@ def write_results(
     if plots:
         from .plots import plot_bench
 
-        paths["plots"] = plot_bench(res, os.path.join(out, "plots"), n_jobs=n_jobs,
-                                    progress=progress)
+        paths["plots"] = plot_bench(
+            res, os.path.join(out, "plots"), n_jobs=n_jobs, progress=progress
+        )
     write_csv(res.entries, paths["csv"])
     rel = [os.path.relpath(p, out) for p in paths["plots"]]
     write_markdown(res, paths["md"], command, rel)
     write_run_json(res, paths["run"], command, argv, n_jobs)
     return paths
-

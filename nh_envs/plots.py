@@ -62,7 +62,9 @@ def _thin(n: int, max_points: int = 4000) -> slice:
 
 
 def plot_trajectories(
-    title: str, series: Mapping[str, Mapping[str, np.ndarray]], path: str,
+    title: str,
+    series: Mapping[str, Mapping[str, np.ndarray]],
+    path: str,
     colors: Mapping[str, Any] | None = None,
 ) -> str:
     """x-y paths of every policy over the reference (dashed black; parking: the target ★)."""
@@ -92,7 +94,9 @@ def plot_trajectories(
 
 
 def plot_errors(
-    title: str, series: Mapping[str, Mapping[str, np.ndarray]], path: str,
+    title: str,
+    series: Mapping[str, Mapping[str, np.ndarray]],
+    path: str,
     colors: Mapping[str, Any] | None = None,
 ) -> str:
     """Position error (log scale) and heading error against time."""
@@ -102,8 +106,9 @@ def plot_errors(
     for name, s in series.items():
         t = s["time"]
         sl = _thin(len(t))
-        ax1.semilogy(t[sl], np.maximum(s["pos_err"][sl], 1e-9), color=colors[name], lw=1.1,
-                     label=name)
+        ax1.semilogy(
+            t[sl], np.maximum(s["pos_err"][sl], 1e-9), color=colors[name], lw=1.1, label=name
+        )
         ax2.plot(t[sl], s["heading_err"][sl], color=colors[name], lw=1.1)
     ax1.set_ylabel("position error [m]")
     ax2.set_ylabel("heading error [rad]")
@@ -116,7 +121,9 @@ def plot_errors(
 
 
 def plot_torques(
-    title: str, series: Mapping[str, Mapping[str, np.ndarray]], path: str,
+    title: str,
+    series: Mapping[str, Mapping[str, np.ndarray]],
+    path: str,
     colors: Mapping[str, Any] | None = None,
 ) -> str:
     """Applied wheel torques τR, τL against time."""
@@ -139,8 +146,12 @@ def plot_torques(
 
 
 def plot_bars(
-    entries: Sequence[Any], scenarios: Sequence[str], policies: Sequence[str], path: str,
-    metric: str = "rmse_pos", colors: Mapping[str, Any] | None = None,
+    entries: Sequence[Any],
+    scenarios: Sequence[str],
+    policies: Sequence[str],
+    path: str,
+    metric: str = "rmse_pos",
+    colors: Mapping[str, Any] | None = None,
 ) -> str:
     """Grouped bars of ``metric`` (mean, 95 % interval as error bars; log scale) per scenario
     and policy, centred on the scenario; a policy without a bar did not run it (n/a, error)."""
@@ -160,10 +171,16 @@ def plot_bars(
                 cells.append((pol, st))
         width = 0.8 / max(len(cells), 1)
         for j, (pol, (mean, lo, hi)) in enumerate(cells):  # centred on the scenario's tick
-            ax.bar(i + (j - (len(cells) - 1) / 2) * width, mean, width,
-                   yerr=[[max(mean - lo, 0.0)], [max(hi - mean, 0.0)]], capsize=1.5,
-                   color=colors[pol], label=None if pol in labelled else pol,
-                   error_kw={"lw": 0.6})
+            ax.bar(
+                i + (j - (len(cells) - 1) / 2) * width,
+                mean,
+                width,
+                yerr=[[max(mean - lo, 0.0)], [max(hi - mean, 0.0)]],
+                capsize=1.5,
+                color=colors[pol],
+                label=None if pol in labelled else pol,
+                error_kw={"lw": 0.6},
+            )
             labelled.add(pol)
     ax.set_yscale("log")
     ax.set_xticks(x)
@@ -175,8 +192,9 @@ def plot_bars(
     return _save(fig, path)
 
 
-def _plot_scenario(name: str, series: Mapping[str, Any], base: str,
-                   colors: Mapping[str, Any]) -> list[str]:
+def _plot_scenario(
+    name: str, series: Mapping[str, Any], base: str, colors: Mapping[str, Any]
+) -> list[str]:
     return [
         plot_trajectories(name, series, f"{base}_trajectory.png", colors),
         plot_errors(name, series, f"{base}_error.png", colors),
@@ -223,6 +241,13 @@ def plot_bench(
             if progress is not None:
                 progress(1)
     paths = [p for w in work for p in done.get(w[0], [])]
-    paths.append(plot_bars(res.entries, [sc.name for sc in res.scenarios], names,
-                           os.path.join(out_dir, "rmse_pos.png"), colors=colors))
+    paths.append(
+        plot_bars(
+            res.entries,
+            [sc.name for sc in res.scenarios],
+            names,
+            os.path.join(out_dir, "rmse_pos.png"),
+            colors=colors,
+        )
+    )
     return paths

@@ -97,7 +97,9 @@ class PolicySpec:
 
     def __post_init__(self) -> None:
         if self.kind not in ("baseline", "agent", "object"):
-            raise ValueError(f"PolicySpec.kind must be baseline, agent or object, got {self.kind!r}")
+            raise ValueError(
+                f"PolicySpec.kind must be baseline, agent or object, got {self.kind!r}"
+            )
         if self.observation_mode not in OBSERVATION_MODES:
             raise ValueError(
                 f"policy {self.name!r} declares observation_mode={self.observation_mode!r}; "
@@ -182,7 +184,11 @@ def resolve_policy(policy: Any, **options: Any) -> PolicySpec:
 
             cls = baselines.BASELINES[name]
             return PolicySpec(
-                name, "baseline", str(cls.observation_mode), tuple(cls.tasks), name,
+                name,
+                "baseline",
+                str(cls.observation_mode),
+                tuple(cls.tasks),
+                name,
                 tuple(sorted(options.items())),
             )
         if options:

@@ -83,10 +83,9 @@ class Renderer:
 
     def _fit(self, pts: np.ndarray) -> None:
         lo, hi = pts.min(axis=0) - _MARGIN, pts.max(axis=0) + _MARGIN
-        if len(self._ref_pts) == 1:  # a target: at least a 5 m window
-            c = pts.mean(axis=0)
-            lo, hi = np.minimum(lo, c - 2.5), np.maximum(hi, c + 2.5)
-        c, half = (lo + hi) / 2.0, float(max(hi - lo)) / 2.0
+        # at least 5 m (a parking target) or 16 half-tracks wide, so the robot stays small
+        width = 5.0 if len(self._ref_pts) == 1 else 16.0 * float(self.env.true_robot.half_track)
+        c, half = (lo + hi) / 2.0, max(float(max(hi - lo)), width) / 2.0
         self._bounds = (c[0] - half, c[0] + half, c[1] - half, c[1] + half)
 
     def _new_episode(self) -> None:
@@ -124,8 +123,9 @@ class Renderer:
         for gy in np.arange(math.ceil(y0 / step) * step, y1, step):
             pg.draw.line(surf, _GRID, self._px(x0, gy), self._px(x1, gy), 1)
 
-    def _pose_arrow(self, x: float, y: float, th: float, color: tuple[int, int, int],
-                    length: float) -> None:
+    def _pose_arrow(
+        self, x: float, y: float, th: float, color: tuple[int, int, int], length: float
+    ) -> None:
         tip = (x + length * math.cos(th), y + length * math.sin(th))
         self.pg.draw.line(self.surface, color, self._px(x, y), self._px(*tip), 3)
         self.pg.draw.circle(self.surface, color, self._px(x, y), 5, 2)
@@ -140,13 +140,21 @@ class Renderer:
         def world(px: float, py: float) -> tuple[int, int]:  # body frame -> pixels
             return self._px(x + c * px - s * py, y + s * px + c * py)
 
-        body = [world(1.2 * b, 0.8 * b), world(-0.9 * b, 0.8 * b), world(-0.9 * b, -0.8 * b),
-                world(1.2 * b, -0.8 * b)]
+        body = [
+            world(1.2 * b, 0.8 * b),
+            world(-0.9 * b, 0.8 * b),
+            world(-0.9 * b, -0.8 * b),
+            world(1.2 * b, -0.8 * b),
+        ]
         pg.draw.polygon(surf, _BODY, body)
         for side in (1.0, -1.0):  # wheels on the axle at ±b
             wy = side * b
-            wheel = [world(r, wy + 0.15 * b), world(-r, wy + 0.15 * b),
-                     world(-r, wy - 0.15 * b), world(r, wy - 0.15 * b)]
+            wheel = [
+                world(r, wy + 0.15 * b),
+                world(-r, wy + 0.15 * b),
+                world(-r, wy - 0.15 * b),
+                world(r, wy - 0.15 * b),
+            ]
             pg.draw.polygon(surf, _WHEEL, wheel)
         pg.draw.line(surf, _HEAD, world(0.0, 0.0), world(1.1 * b, 0.0), 3)
         pg.draw.circle(surf, _WHEEL, world(0.0, 0.0), 3)
@@ -183,20 +191,23 @@ class Renderer:
         x0, x1, y0, y1 = self._bounds
         pad = 0.3
         if not (x0 + pad < x < x1 - pad and y0 + pad < y < y1 - pad):  # keep the robot in view
-            self._fit(np.vstack([self._ref_pts, np.asarray(env.trail, dtype=float).reshape(-1, 2),
-                                 [[x, y]]]))
+            self._fit(
+                np.vstack(
+                    [self._ref_pts, np.asarray(env.trail, dtype=float).reshape(-1, 2), [[x, y]]]
+                )
+            )
         pg, surf = self.pg, self.surface
         surf.fill(_BG)
         self._grid()
         task = env.task
         if hasattr(task, "target"):
             t = task.target
-            self._pose_arrow(float(t.x), float(t.y), float(t.theta), _REF_POINT,
-                             30.0 / self.scale)
+            self._pose_arrow(float(t.x), float(t.y), float(t.theta), _REF_POINT, 30.0 / self.scale)
         elif len(self._ref_pts) > 1:
             pts = self._pxs(self._ref_pts)
-            pg.draw.lines(surf, _REF, bool(getattr(getattr(task, "path", None), "closed", False)),
-                          pts, 2)
+            pg.draw.lines(
+                surf, _REF, bool(getattr(getattr(task, "path", None), "closed", False)), pts, 2
+            )
         if len(env.trail) > 1:
             pg.draw.lines(surf, _TRAIL, False, self._pxs(env.trail), 2)
         out = getattr(env, "_last_out", None)
@@ -221,8 +232,15 @@ class Renderer:
             return np.frombuffer(raw, dtype=np.uint8).reshape(h, w, 3).copy()
         pg = self.pg
         if self.window is None:
-            pg.display.init()
-            self.window = pg.display.set_mode(self.size)
+            try:
+                pg.display.init()
+                self.window = pg.display.set_mode(self.size)
+            except pg.error as exc:
+                raise RuntimeError(
+                    f"cannot open a window ({exc}); on a machine without a display render "
+                    "with render_mode='rgb_array' (nh-envs play --video out.gif), or set "
+                    "SDL_VIDEODRIVER=dummy"
+                ) from exc
             pg.display.set_caption("nh-envs")
             self.clock = pg.time.Clock()
         pg.event.pump()

@@ -62,15 +62,19 @@ class Scenario:
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name or any(c in self.name for c in " /"):
-            raise ValueError(f"scenario name must be a non-empty string without spaces or '/', "
-                             f"got {self.name!r}")
+            raise ValueError(
+                f"scenario name must be a non-empty string without spaces or '/', got {self.name!r}"
+            )
         if not isinstance(self.env_kwargs, Mapping):
-            raise ValueError(f"scenario {self.name!r}: env_kwargs must be a mapping, "
-                             f"got {self.env_kwargs!r}")
+            raise ValueError(
+                f"scenario {self.name!r}: env_kwargs must be a mapping, got {self.env_kwargs!r}"
+            )
         seeds = tuple(self.seeds)
         if not seeds or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds):
-            raise ValueError(f"scenario {self.name!r}: seeds must be a non-empty list of integers, "
-                             f"got {self.seeds!r}")
+            raise ValueError(
+                f"scenario {self.name!r}: seeds must be a non-empty list of integers, "
+                f"got {self.seeds!r}"
+            )
         if len(set(seeds)) != len(seeds):
             raise ValueError(f"scenario {self.name!r}: seeds repeat: {list(seeds)}")
         object.__setattr__(self, "seeds", seeds)
@@ -102,38 +106,102 @@ _D = 20.0  # [s] duration of the generic rows (1000 control steps at dt = 0.02)
 #: the experiments of the four papers (controllers.md, last table), through their preset ids
 PAPER_SCENARIOS: list[Scenario] = [
     # fixed start, deterministic disturbance: every seed gives the same episode, so one seed
-    Scenario("dong_xu_circle", "nh_envs/DongXu2001-v0", {}, (1000,), "paper",
-             "000 §IV: adaptive chained form, circle r = 2, ω = 1, dt = 1 ms"),
-    Scenario("fierro_line", "nh_envs/FierroLewis1997Line-v0", {}, (1000,), "paper",
-             "001 §5.3: line with friction and a bounded disturbance"),
-    Scenario("fierro_vertical", "nh_envs/FierroLewis1997Vertical-v0", {}, (1000,), "paper",
-             "001 §5.1: vertical line from (2, 2, 0), forward/backward manoeuvres"),
-    Scenario("fierro_parking", "nh_envs/FierroLewis1997Parking-v0", {}, (1000,), "paper",
-             "001 §5.2: point stabilisation at the origin from (−1, 1, 0)"),
+    Scenario(
+        "dong_xu_circle",
+        "nh_envs/DongXu2001-v0",
+        {},
+        (1000,),
+        "paper",
+        "000 §IV: adaptive chained form, circle r = 2, ω = 1, dt = 1 ms",
+    ),
+    Scenario(
+        "fierro_line",
+        "nh_envs/FierroLewis1997Line-v0",
+        {},
+        (1000,),
+        "paper",
+        "001 §5.3: line with friction and a bounded disturbance",
+    ),
+    Scenario(
+        "fierro_vertical",
+        "nh_envs/FierroLewis1997Vertical-v0",
+        {},
+        (1000,),
+        "paper",
+        "001 §5.1: vertical line from (2, 2, 0), forward/backward manoeuvres",
+    ),
+    Scenario(
+        "fierro_parking",
+        "nh_envs/FierroLewis1997Parking-v0",
+        {},
+        (1000,),
+        "paper",
+        "001 §5.2: point stabilisation at the origin from (−1, 1, 0)",
+    ),
     # measurement noise / a random start offset: seeds differ
-    Scenario("lang_ekf", "nh_envs/Lang2013EKF-v0", {}, _SEEDS3, "paper",
-             "002: P3-AT with nominal r, b off by 10 %, EKF calibration"),
-    Scenario("slip_lemniscate", "nh_envs/SlipLemniscate2021-v0", {}, _SEEDS3, "paper",
-             "003 §4: flexible plant ε = 3e-5, lemniscate path at a rising speed"),
-    Scenario("slip_lemniscate_eps0", "nh_envs/SlipLemniscate2021-v0", {"epsilon": 0.0},
-             _SEEDS3, "paper", "003 §4's rigid twin: the same preset at ε = 0"),
+    Scenario(
+        "lang_ekf",
+        "nh_envs/Lang2013EKF-v0",
+        {},
+        _SEEDS3,
+        "paper",
+        "002: P3-AT with nominal r, b off by 10 %, EKF calibration",
+    ),
+    Scenario(
+        "slip_lemniscate",
+        "nh_envs/SlipLemniscate2021-v0",
+        {},
+        _SEEDS3,
+        "paper",
+        "003 §4: flexible plant ε = 3e-5, lemniscate path at a rising speed",
+    ),
+    Scenario(
+        "slip_lemniscate_eps0",
+        "nh_envs/SlipLemniscate2021-v0",
+        {"epsilon": 0.0},
+        _SEEDS3,
+        "paper",
+        "003 §4's rigid twin: the same preset at ε = 0",
+    ),
 ]
 
 #: tracking on the rigid plant, nominal parameters
 REFERENCE_SCENARIOS: list[Scenario] = [
-    Scenario("circle", _T, {**_CIRCLE, "duration": _D}, group="reference",
-             description="circle r = 1 m at 0.5 m/s"),
-    Scenario("lemniscate", _T, {**_LEM, "duration": _D}, group="reference",
-             description="lemniscate of Gerono, scale 1.5 m, period 30 s"),
-    Scenario("figure_eight", _T, {"reference": "figure_eight", "scale": 1.5, "period": 30.0,
-                                  "duration": _D}, group="reference",
-             description="lemniscate of Bernoulli, scale 1.5 m, period 30 s"),
-    Scenario("spline_9001", _T, {"reference": "random_spline", "seed": 9001, "speed": 0.5,
-                                 "duration": _D}, group="reference",
-             description="held-out random spline (shape seed 9001)"),
-    Scenario("spline_9002", _T, {"reference": "random_spline", "seed": 9002, "speed": 0.5,
-                                 "duration": _D}, group="reference",
-             description="held-out random spline (shape seed 9002)"),
+    Scenario(
+        "circle",
+        _T,
+        {**_CIRCLE, "duration": _D},
+        group="reference",
+        description="circle r = 1 m at 0.5 m/s",
+    ),
+    Scenario(
+        "lemniscate",
+        _T,
+        {**_LEM, "duration": _D},
+        group="reference",
+        description="lemniscate of Gerono, scale 1.5 m, period 30 s",
+    ),
+    Scenario(
+        "figure_eight",
+        _T,
+        {"reference": "figure_eight", "scale": 1.5, "period": 30.0, "duration": _D},
+        group="reference",
+        description="lemniscate of Bernoulli, scale 1.5 m, period 30 s",
+    ),
+    Scenario(
+        "spline_9001",
+        _T,
+        {"reference": "random_spline", "seed": 9001, "speed": 0.5, "duration": _D},
+        group="reference",
+        description="held-out random spline (shape seed 9001)",
+    ),
+    Scenario(
+        "spline_9002",
+        _T,
+        {"reference": "random_spline", "seed": 9002, "speed": 0.5, "duration": _D},
+        group="reference",
+        description="held-out random spline (shape seed 9002)",
+    ),
 ]
 
 _LOW_GRIP = 0.3  # µ_f of the low-grip rows (a wet floor)
@@ -142,69 +210,145 @@ _FAST_LEM = {"reference": "lemniscate", "scale": 1.5, "period": 15.0}  # peak �
 #: the flexible (ε-slip) plant: ε sweep, with and without the friction limit
 SLIP_SCENARIOS: list[Scenario] = [
     *(
-        Scenario(f"flex_eps{tag}", _T, {**_FAST_LEM, "plant": "flexible", "epsilon": eps,
-                                        "duration": _D}, group="slip",
-                 description=f"flexible plant ε = {eps:g}, lemniscate at ≈ 1 m/s peak")
+        Scenario(
+            f"flex_eps{tag}",
+            _T,
+            {**_FAST_LEM, "plant": "flexible", "epsilon": eps, "duration": _D},
+            group="slip",
+            description=f"flexible plant ε = {eps:g}, lemniscate at ≈ 1 m/s peak",
+        )
         for tag, eps in (("1e-4", 1e-4), ("1e-3", 1e-3), ("1e-2", 1e-2))
     ),
-    Scenario("slip_lemniscate_eps1e-2", "nh_envs/SlipLemniscate2021-v0", {"epsilon": 1e-2},
-             _SEEDS3, "slip", "003 §4's path following at ε = 1e-2 (slip-aware law's regime)"),
+    Scenario(
+        "slip_lemniscate_eps1e-2",
+        "nh_envs/SlipLemniscate2021-v0",
+        {"epsilon": 1e-2},
+        _SEEDS3,
+        "slip",
+        "003 §4's path following at ε = 1e-2 (slip-aware law's regime)",
+    ),
     *(
-        Scenario(f"flex_eps{tag}_lowgrip", _T, {**_FAST_LEM, "plant": "flexible",
-                                                "epsilon": eps, "grip": _LOW_GRIP,
-                                                "duration": _D}, group="slip",
-                 description=f"flexible plant ε = {eps:g}, low grip µ_f = {_LOW_GRIP}")
+        Scenario(
+            f"flex_eps{tag}_lowgrip",
+            _T,
+            {**_FAST_LEM, "plant": "flexible", "epsilon": eps, "grip": _LOW_GRIP, "duration": _D},
+            group="slip",
+            description=f"flexible plant ε = {eps:g}, low grip µ_f = {_LOW_GRIP}",
+        )
         for tag, eps in (("1e-4", 1e-4), ("1e-3", 1e-3), ("1e-2", 1e-2))
     ),
 ]
 
 #: the plant differs from the controllers' nominal model (true = nominal × factor)
 MISMATCH_SCENARIOS: list[Scenario] = [
-    Scenario("payload_circle", _T, {**_CIRCLE, "mismatch": {"mass": 1.5, "inertia": 1.5},
-                                    "duration": _D}, group="payload",
-             description="+50 % mass and inertia the nominal model does not know"),
-    Scenario("payload_lemniscate", _T, {**_LEM, "mismatch": {"mass": 1.5, "inertia": 1.5},
-                                        "duration": _D}, group="payload",
-             description="+50 % mass and inertia the nominal model does not know"),
-    Scenario("geometry_lemniscate", _T, {**_LEM, "mismatch": {"wheel_radius": 1.1,
-                                                             "half_track": 1.1},
-                                         "duration": _D}, group="geometry",
-             description="true wheel radius and half-track 10 % above nominal"),
-    Scenario("geometry_circle", _T, {**_CIRCLE, "mismatch": {"wheel_radius": 0.9,
-                                                            "half_track": 1.1},
-                                     "duration": _D}, group="geometry",
-             description="true wheel radius 10 % below, half-track 10 % above nominal"),
+    Scenario(
+        "payload_circle",
+        _T,
+        {**_CIRCLE, "mismatch": {"mass": 1.5, "inertia": 1.5}, "duration": _D},
+        group="payload",
+        description="+50 % mass and inertia the nominal model does not know",
+    ),
+    Scenario(
+        "payload_lemniscate",
+        _T,
+        {**_LEM, "mismatch": {"mass": 1.5, "inertia": 1.5}, "duration": _D},
+        group="payload",
+        description="+50 % mass and inertia the nominal model does not know",
+    ),
+    Scenario(
+        "geometry_lemniscate",
+        _T,
+        {**_LEM, "mismatch": {"wheel_radius": 1.1, "half_track": 1.1}, "duration": _D},
+        group="geometry",
+        description="true wheel radius and half-track 10 % above nominal",
+    ),
+    Scenario(
+        "geometry_circle",
+        _T,
+        {**_CIRCLE, "mismatch": {"wheel_radius": 0.9, "half_track": 1.1}, "duration": _D},
+        group="geometry",
+        description="true wheel radius 10 % below, half-track 10 % above nominal",
+    ),
 ]
 
 #: disturbance torques, shaft friction and measurement noise
 DISTURBANCE_SCENARIOS: list[Scenario] = [
-    Scenario("disturbance_sine", _T, {**_LEM, "disturbance": {
-        "kind": "sinusoid", "amplitude": [1.0, 0.5], "frequency": [2.0, 3.0],
-        "phase": [0.0, math.pi / 2]}, "duration": _D}, group="disturbance",
-             description="d_v = 1.0 sin 2t N, d_ω = 0.5 cos 3t N m (001's τ_d)"),
-    Scenario("disturbance_noise", _T, {**_CIRCLE, "disturbance": {
-        "kind": "noise", "amplitude": [1.0, 0.3]}, "duration": _D}, group="disturbance",
-             description="band-limited noise torques, |d_v| ≤ 1 N, |d_ω| ≤ 0.3 N m"),
-    Scenario("friction_lemniscate", _T, {**_LEM, "friction": {"viscous": 0.02,
-                                                             "coulomb": 0.1},
-                                         "duration": _D}, group="disturbance",
-             description="unmodelled shaft friction c_v = 0.02 N m s, c_c = 0.1 N m"),
-    Scenario("noise_lemniscate", _T, {**_LEM, "noise": {"pose": 0.005, "wheel_speeds": 0.05},
-                                      "duration": _D}, group="noise",
-             description="measurement noise σ = 5 mm / 5 mrad on the pose, 0.05 rad/s wheels"),
+    Scenario(
+        "disturbance_sine",
+        _T,
+        {
+            **_LEM,
+            "disturbance": {
+                "kind": "sinusoid",
+                "amplitude": [1.0, 0.5],
+                "frequency": [2.0, 3.0],
+                "phase": [0.0, math.pi / 2],
+            },
+            "duration": _D,
+        },
+        group="disturbance",
+        description="d_v = 1.0 sin 2t N, d_ω = 0.5 cos 3t N m (001's τ_d)",
+    ),
+    Scenario(
+        "disturbance_noise",
+        _T,
+        {**_CIRCLE, "disturbance": {"kind": "noise", "amplitude": [1.0, 0.3]}, "duration": _D},
+        group="disturbance",
+        description="band-limited noise torques, |d_v| ≤ 1 N, |d_ω| ≤ 0.3 N m",
+    ),
+    Scenario(
+        "friction_lemniscate",
+        _T,
+        {**_LEM, "friction": {"viscous": 0.02, "coulomb": 0.1}, "duration": _D},
+        group="disturbance",
+        description="unmodelled shaft friction c_v = 0.02 N m s, c_c = 0.1 N m",
+    ),
+    Scenario(
+        "noise_lemniscate",
+        _T,
+        {**_LEM, "noise": {"pose": 0.005, "wheel_speeds": 0.05}, "duration": _D},
+        group="noise",
+        description="measurement noise σ = 5 mm / 5 mrad on the pose, 0.05 rad/s wheels",
+    ),
 ]
 
 #: path following and parking
 TASK_SCENARIOS: list[Scenario] = [
-    Scenario("path_lemniscate", _P, {"reference": "lemniscate", "scale": 1.5, "period": 30.0,
-                                     "path_speed": 0.5, "duration": _D}, group="path",
-             description="path following of a lemniscate at 0.5 m/s (|d| and α)"),
-    Scenario("path_rising_speed", _P, {"reference": "lemniscate", "scale": 1.5, "period": 30.0,
-                                       "path_speed": [0.3, 0.9], "duration": _D},
-             group="path", description="path following, speed ramped 0.3 -> 0.9 m/s"),
-    Scenario("parking", _K, {"duration": _D}, group="parking",
-             description="park at the origin from a random pose in a 2 m box"),
+    Scenario(
+        "path_lemniscate",
+        _P,
+        {
+            "reference": "lemniscate",
+            "scale": 1.5,
+            "period": 30.0,
+            "path_speed": 0.5,
+            "duration": _D,
+        },
+        group="path",
+        description="path following of a lemniscate at 0.5 m/s (|d| and α)",
+    ),
+    Scenario(
+        "path_rising_speed",
+        _P,
+        {
+            "reference": "lemniscate",
+            "scale": 1.5,
+            "period": 30.0,
+            "path_speed": [0.3, 0.9],
+            "duration": _D,
+        },
+        group="path",
+        description="path following, speed ramped 0.3 -> 0.9 m/s",
+    ),
+    Scenario(
+        "parking",
+        _K,
+        {"duration": _D},
+        group="parking",
+        description="park at the origin from a random pose in a 2 m box",
+    ),
 ]
+
 
 # ---------------------------------------------------------------------------------------
 # PYMUNK SCENARIOS: the pymunk helper adds its rows here (plant="pymunk"); they join the
@@ -213,30 +357,64 @@ TASK_SCENARIOS: list[Scenario] = [
 def _on_pymunk(sc: Scenario) -> Scenario:
     """The rigid row ``sc`` on the pymunk plant (µ_f = 1): same kwargs and seeds, so the same
     start states; the leaderboard pairs the two rows for the sim-to-sim gap."""
-    return Scenario(f"pymunk_{sc.name}", sc.env_id, {**sc.env_kwargs, "plant": "pymunk"},
-                    sc.seeds, "pymunk", f"{sc.description}; pymunk plant (sim-to-sim)")
+    return Scenario(
+        f"pymunk_{sc.name}",
+        sc.env_id,
+        {**sc.env_kwargs, "plant": "pymunk"},
+        sc.seeds,
+        "pymunk",
+        f"{sc.description}; pymunk plant (sim-to-sim)",
+    )
 
 
 _RIGID_ROWS = {sc.name: sc for sc in (*REFERENCE_SCENARIOS, *TASK_SCENARIOS)}
 PYMUNK_SCENARIOS: list[Scenario] = [
-    *(_on_pymunk(_RIGID_ROWS[n])
-      for n in ("circle", "lemniscate", "spline_9001", "path_lemniscate", "parking")),
-    Scenario("parking_obstacles", "nh_envs/ParkingObstacles-v0", {"duration": _D},
-             group="pymunk", description="park among walls and obstacles (pymunk); a collision "
-                                         "fails the episode"),
+    *(
+        _on_pymunk(_RIGID_ROWS[n])
+        for n in ("circle", "lemniscate", "spline_9001", "path_lemniscate", "parking")
+    ),
+    Scenario(
+        "parking_obstacles",
+        "nh_envs/ParkingObstacles-v0",
+        {"duration": _D},
+        group="pymunk",
+        description="park among walls and obstacles (pymunk); a collision fails the episode",
+    ),
 ]
 # --- end of the pymunk rows --------------------------------------------------------------
 
 _SMOKE_D = 4.0
 SMOKE_SCENARIOS: list[Scenario] = [
-    Scenario("smoke_circle", _T, {**_CIRCLE, "duration": _SMOKE_D}, (1000, 1001), "reference",
-             "circle, 4 s"),
-    Scenario("smoke_flex", _T, {**_FAST_LEM, "plant": "flexible", "epsilon": 1e-3,
-                                "duration": _SMOKE_D}, (1000, 1001), "slip",
-             "flexible ε = 1e-3, 4 s"),
-    Scenario("smoke_path", _P, {"reference": "lemniscate", "scale": 1.5, "period": 30.0,
-                                "path_speed": 0.5, "duration": _SMOKE_D}, (1000,), "path",
-             "path following, 4 s"),
+    Scenario(
+        "smoke_circle",
+        _T,
+        {**_CIRCLE, "duration": _SMOKE_D},
+        (1000, 1001),
+        "reference",
+        "circle, 4 s",
+    ),
+    Scenario(
+        "smoke_flex",
+        _T,
+        {**_FAST_LEM, "plant": "flexible", "epsilon": 1e-3, "duration": _SMOKE_D},
+        (1000, 1001),
+        "slip",
+        "flexible ε = 1e-3, 4 s",
+    ),
+    Scenario(
+        "smoke_path",
+        _P,
+        {
+            "reference": "lemniscate",
+            "scale": 1.5,
+            "period": 30.0,
+            "path_speed": 0.5,
+            "duration": _SMOKE_D,
+        },
+        (1000,),
+        "path",
+        "path following, 4 s",
+    ),
     Scenario("smoke_parking", _K, {"duration": _SMOKE_D}, (1000,), "parking", "parking, 4 s"),
 ]
 
@@ -274,8 +452,10 @@ def _from_rows(rows: Any, source: str) -> list[Scenario]:
             raise ValueError(f"suite file {source}: row {i} is not a mapping: {row!r}")
         unknown = sorted(set(row) - set(_FIELDS))
         if unknown:
-            raise ValueError(f"suite file {source}: row {i} has unknown field(s) {unknown}; "
-                             f"valid: {list(_FIELDS)}")
+            raise ValueError(
+                f"suite file {source}: row {i} has unknown field(s) {unknown}; "
+                f"valid: {list(_FIELDS)}"
+            )
         for req in ("name", "env_id"):
             if req not in row:
                 raise ValueError(f"suite file {source}: row {i} has no {req!r}")
@@ -316,8 +496,9 @@ def get_suite(name_or_path: str | os.PathLike[str], check_envs: bool = False) ->
     elif os.path.splitext(key)[1] in (".json", ".yaml", ".yml") or os.path.sep in key:
         rows = load_suite(key)
     else:
-        raise ValueError(f"unknown suite {key!r}; choose one of {suite_names()} or give a "
-                         ".yaml/.json file")
+        raise ValueError(
+            f"unknown suite {key!r}; choose one of {suite_names()} or give a .yaml/.json file"
+        )
     validate_suite(rows, check_envs=check_envs)
     return rows
 
@@ -337,8 +518,10 @@ def validate_suite(rows: Sequence[Scenario], check_envs: bool = False) -> None:
         seen.add(sc.name)
         if sc.env_id not in gym.registry:
             known = sorted(k for k in gym.registry if k.startswith("nh_envs/"))
-            raise ValueError(f"scenario {sc.name!r}: unknown env id {sc.env_id!r}; "
-                             f"registered nh_envs ids: {known}")
+            raise ValueError(
+                f"scenario {sc.name!r}: unknown env id {sc.env_id!r}; "
+                f"registered nh_envs ids: {known}"
+            )
         if check_envs:
             try:
                 gym.make(sc.env_id, disable_env_checker=True, **sc.env_kwargs).close()

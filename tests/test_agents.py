@@ -314,3 +314,22 @@ def test_shipped_agents_load_and_run_the_smoke_suite():
             assert np.isfinite(res.episodes[0].metrics["rmse_pos"])
             ran += 1
         assert ran >= 1, f"{name}: no smoke scenario runs its task(s) {pol.tasks}"
+
+
+def test_reward_shaping_is_potential_based():
+    from agents.training import _shaped
+
+    plain = gym.make("nh_envs/Parking-v0", duration=1.0)
+    shaped = _shaped(gym.make("nh_envs/Parking-v0", duration=1.0), 2.0, 0.9)
+    _, i0 = plain.reset(seed=4)
+    _, j0 = shaped.reset(seed=4)
+    prev = i0["position_error"]
+    for _ in range(20):
+        a = np.array([0.4, 0.1])
+        _, r, *_, info = plain.step(a)
+        _, rs, term, _, infos = shaped.step(a)
+        rho = info["position_error"]
+        assert rs == pytest.approx(r + 0.9 * (-2.0 * rho) - (-2.0 * prev), abs=1e-9)
+        prev = rho
+    with pytest.raises(TypeError, match="reward_shaping got unknown"):
+        AgentConfig.from_dict({"reward_shaping": {"heading": 1.0}})

@@ -35,18 +35,53 @@ def test_list(capsys):
 
 def test_eval_table_and_json(capsys):
     kw = json.dumps({"duration": 2.0})
-    rc, out, _ = _run(capsys, "eval", "--policy", "backstepping", "--env", TRACK,
-                      "--env-kwargs", kw, "--episodes", "2", "--seed", "7")
+    rc, out, _ = _run(
+        capsys,
+        "eval",
+        "--policy",
+        "backstepping",
+        "--env",
+        TRACK,
+        "--env-kwargs",
+        kw,
+        "--episodes",
+        "2",
+        "--seed",
+        "7",
+    )
     assert rc == 0
     assert "rmse_pos_ss" in out and "mean" in out and "95% lo" in out
-    rc, out, _ = _run(capsys, "eval", "--policy", "backstepping", "--env", TRACK,
-                      "--env-kwargs", kw, "--episodes", "2", "--seed", "7", "--json")
+    rc, out, _ = _run(
+        capsys,
+        "eval",
+        "--policy",
+        "backstepping",
+        "--env",
+        TRACK,
+        "--env-kwargs",
+        kw,
+        "--episodes",
+        "2",
+        "--seed",
+        "7",
+        "--json",
+    )
     assert rc == 0
     doc = json.loads(out)
     assert [e["seed"] for e in doc["episodes"]] == [7, 8]
     assert doc["summary"]["rmse_pos"]["lo"] <= doc["summary"]["rmse_pos"]["mean"]
-    rc, out, _ = _run(capsys, "eval", "--policy", "backstepping", "--env", "nh_envs/Parking-v0",
-                      "--env-kwargs", kw, "--episodes", "1")
+    rc, out, _ = _run(
+        capsys,
+        "eval",
+        "--policy",
+        "backstepping",
+        "--env",
+        "nh_envs/Parking-v0",
+        "--env-kwargs",
+        kw,
+        "--episodes",
+        "1",
+    )
     assert rc == 0 and "not applicable" in out
 
 
@@ -54,21 +89,28 @@ def test_eval_table_and_json(capsys):
     ("argv", "message"),
     [
         (["eval", "--policy", "backstepping", "--env", "nh_envs/Nope-v0"], "unknown env id"),
-        (["eval", "--policy", "backstepping", "--env", TRACK, "--env-kwargs", "{duration: 2"],
-         "not valid JSON"),
-        (["eval", "--policy", "backstepping", "--env", TRACK, "--env-kwargs", "[1, 2]"],
-         "must be a JSON object"),
-        (["eval", "--policy", "backstepping", "--env", TRACK, "--env-kwargs", '{"bogus": 1}'],
-         "bogus"),
-        (["eval", "--policy", "backstepping", "--env", TRACK, "--env-kwargs",
-          '{"dt": -1}'], "dt"),
+        (
+            ["eval", "--policy", "backstepping", "--env", TRACK, "--env-kwargs", "{duration: 2"],
+            "not valid JSON",
+        ),
+        (
+            ["eval", "--policy", "backstepping", "--env", TRACK, "--env-kwargs", "[1, 2]"],
+            "must be a JSON object",
+        ),
+        (
+            ["eval", "--policy", "backstepping", "--env", TRACK, "--env-kwargs", '{"bogus": 1}'],
+            "bogus",
+        ),
+        (["eval", "--policy", "backstepping", "--env", TRACK, "--env-kwargs", '{"dt": -1}'], "dt"),
         (["eval", "--policy", "no_such_policy", "--env", TRACK], "unknown policy"),
         (["bench", "--suite", "no_such_suite"], "unknown suite"),
         (["bench", "--suite", "missing_file.yaml"], "does not exist"),
         (["bench", "--suite", "smoke", "--policies", "no_such_policy"], "unknown policy"),
         (["bench", "--suite", "smoke", "--scenarios", "nope"], "unknown scenario"),
-        (["play", "--policy", "backstepping", "--env", TRACK, "--video", "out.avi"],
-         ".gif or .mp4"),
+        (
+            ["play", "--policy", "backstepping", "--env", TRACK, "--video", "out.avi"],
+            ".gif or .mp4",
+        ),
     ],
 )
 def test_clear_errors(capsys, argv, message):
@@ -104,9 +146,20 @@ def test_train_without_rl_extra_names_the_install(capsys, monkeypatch):
 def test_play_writes_a_gif(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
     out = tmp_path / "ep.gif"
-    rc, stdout, err = _run(capsys, "play", "--policy", "backstepping", "--env", TRACK,
-                           "--env-kwargs", '{"duration": 1.0}', "--video", str(out),
-                           "--fps", "10")
+    rc, stdout, err = _run(
+        capsys,
+        "play",
+        "--policy",
+        "backstepping",
+        "--env",
+        TRACK,
+        "--env-kwargs",
+        '{"duration": 1.0}',
+        "--video",
+        str(out),
+        "--fps",
+        "10",
+    )
     assert rc == 0, err
     from PIL import Image
 
@@ -118,8 +171,9 @@ def test_bench_smoke_end_to_end(tmp_path, capsys):
     """`nh-envs bench --suite smoke`: CSV, Markdown (a row per policy and scenario, ranked),
     plots and run.json."""
     out = tmp_path / "results"
-    rc, _, err = _run(capsys, "bench", "--suite", "smoke", "--policies", "all", "--out",
-                      str(out), "--n-jobs", "2")
+    rc, _, err = _run(
+        capsys, "bench", "--suite", "smoke", "--policies", "all", "--out", str(out), "--n-jobs", "2"
+    )
     assert rc == 0, err
     for name in ("leaderboard.csv", "leaderboard.md", "run.json", "plots/rmse_pos.png"):
         assert (out / name).is_file(), name

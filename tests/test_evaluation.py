@@ -151,8 +151,9 @@ def test_evaluate_series_and_metrics_of_an_object_policy():
     assert s["time"][-1] == pytest.approx(2.0)
     assert s["pose"].shape == (101, 3) and s["torque"].shape == (101, 2)
     lim = gym.make("nh_envs/Tracking-v0").unwrapped.true_robot.torque_limit
-    np.testing.assert_allclose(s["torque"][1:], np.tile([0.3 * lim, 0.2 * lim], (100, 1)),
-                               rtol=1e-6)
+    np.testing.assert_allclose(
+        s["torque"][1:], np.tile([0.3 * lim, 0.2 * lim], (100, 1)), rtol=1e-6
+    )
     assert set(ep.metrics) == set(M.METRICS)
     assert ep.metrics["effort"] == pytest.approx((0.3**2 + 0.2**2) * lim**2, rel=1e-5)
     assert ep.metrics["torque_rate"] == pytest.approx(0.0, abs=1e-9)
@@ -173,8 +174,11 @@ def test_evaluate_builds_the_env_in_the_declared_observation_mode():
 
 
 def test_deterministic_for_a_seed():
-    kw = {**SHORT, "noise": {"pose": 0.01}, "disturbance": {"kind": "noise",
-                                                           "amplitude": [1.0, 0.2]}}
+    kw = {
+        **SHORT,
+        "noise": {"pose": 0.01},
+        "disturbance": {"kind": "noise", "amplitude": [1.0, 0.2]},
+    }
     a = evaluate("backstepping", "nh_envs/Tracking-v0", kw, episodes=2, seed=11)
     b = evaluate("backstepping", "nh_envs/Tracking-v0", kw, episodes=2, seed=11)
     c = evaluate("backstepping", "nh_envs/Tracking-v0", kw, episodes=2, seed=12)
@@ -203,9 +207,13 @@ def test_serial_equals_parallel():
 
 def test_an_early_termination_counts_as_failed_with_metrics_kept():
     # full forward torque leaves a slow circle: lost at max_error
-    res = evaluate(ConstantPolicy((1.0, 1.0)), "nh_envs/Tracking-v0",
-                   {"duration": 10.0, "max_error": 0.3, "reference": "circle", "speed": 0.2},
-                   episodes=2, seed=0)
+    res = evaluate(
+        ConstantPolicy((1.0, 1.0)),
+        "nh_envs/Tracking-v0",
+        {"duration": 10.0, "max_error": 0.3, "reference": "circle", "speed": 0.2},
+        episodes=2,
+        seed=0,
+    )
     for ep in res.episodes:
         assert ep.status == "failed"
         assert ep.steps < 500
@@ -238,8 +246,9 @@ def test_not_applicable_is_reported_not_raised():
 def test_wrap_env_hook_is_applied():
     plain = evaluate(ConstantPolicy(), "nh_envs/Tracking-v0", SHORT, episodes=1, seed=1)
     flipped = evaluate(WrappingPolicy(), "nh_envs/Tracking-v0", SHORT, episodes=1, seed=1)
-    np.testing.assert_allclose(flipped.episodes[0].series["torque"][1:],
-                               -plain.episodes[0].series["torque"][1:])
+    np.testing.assert_allclose(
+        flipped.episodes[0].series["torque"][1:], -plain.episodes[0].series["torque"][1:]
+    )
 
 
 def test_clear_errors_on_bad_input():
@@ -269,16 +278,31 @@ def test_clear_errors_on_bad_input():
 def test_default_suite_covers_benchmarks_md():
     rows = get_suite("default")
     groups = {sc.group for sc in rows}
-    assert {"paper", "reference", "slip", "payload", "geometry", "disturbance", "noise", "path",
-            "parking"} <= groups
+    assert {
+        "paper",
+        "reference",
+        "slip",
+        "payload",
+        "geometry",
+        "disturbance",
+        "noise",
+        "path",
+        "parking",
+    } <= groups
     paper_ids = {sc.env_id for sc in rows if sc.group == "paper"}
-    assert {"nh_envs/DongXu2001-v0", "nh_envs/FierroLewis1997Line-v0",
-            "nh_envs/FierroLewis1997Vertical-v0", "nh_envs/FierroLewis1997Parking-v0",
-            "nh_envs/Lang2013EKF-v0", "nh_envs/SlipLemniscate2021-v0"} <= paper_ids
+    assert {
+        "nh_envs/DongXu2001-v0",
+        "nh_envs/FierroLewis1997Line-v0",
+        "nh_envs/FierroLewis1997Vertical-v0",
+        "nh_envs/FierroLewis1997Parking-v0",
+        "nh_envs/Lang2013EKF-v0",
+        "nh_envs/SlipLemniscate2021-v0",
+    } <= paper_ids
     refs = {sc.env_kwargs.get("reference") for sc in rows if sc.group == "reference"}
     assert {"circle", "lemniscate", "figure_eight", "random_spline"} <= refs
-    slip = [(sc.env_kwargs["epsilon"], sc.env_kwargs.get("grip")) for sc in rows
-            if sc.group == "slip"]
+    slip = [
+        (sc.env_kwargs["epsilon"], sc.env_kwargs.get("grip")) for sc in rows if sc.group == "slip"
+    ]
     for eps in (1e-4, 1e-3, 1e-2):
         assert (eps, None) in slip and any(e == eps and g is not None for e, g in slip)
     payload = [sc for sc in rows if sc.group == "payload"]
@@ -287,8 +311,11 @@ def test_default_suite_covers_benchmarks_md():
     assert all(abs(v - 1.0) == pytest.approx(0.1) for g in geo for v in g.values())
     # held-out evaluation seeds (training/tuning seeds are below EVAL_SEED_BASE)
     assert all(s >= EVAL_SEED_BASE for sc in rows for s in sc.seeds)
-    assert all(sc.env_kwargs["seed"] >= 9000 for sc in rows
-               if sc.env_kwargs.get("reference") == "random_spline")
+    assert all(
+        sc.env_kwargs["seed"] >= 9000
+        for sc in rows
+        if sc.env_kwargs.get("reference") == "random_spline"
+    )
     smoke = get_suite("smoke")
     assert 0 < len(smoke) < len(rows)
 
@@ -298,8 +325,14 @@ def test_every_default_scenario_builds():
 
 
 def test_suite_files_and_errors(tmp_path):
-    rows = [{"name": "a", "env_id": "nh_envs/Tracking-v0", "env_kwargs": {"duration": 1.0},
-             "seeds": [1000, 1001]}]
+    rows = [
+        {
+            "name": "a",
+            "env_id": "nh_envs/Tracking-v0",
+            "env_kwargs": {"duration": 1.0},
+            "seeds": [1000, 1001],
+        }
+    ]
     p = tmp_path / "s.json"
     p.write_text(json.dumps(rows))
     (sc,) = load_suite(p)
@@ -332,15 +365,23 @@ def _ep(sc, pol, seed, ss, status="ok"):
 
 
 def test_ranking_failures_first_then_headline_with_ties():
-    scs = [Scenario("s1", "nh_envs/Tracking-v0", seeds=(1, 2)),
-           Scenario("s2", "nh_envs/Tracking-v0", seeds=(1, 2))]
+    scs = [
+        Scenario("s1", "nh_envs/Tracking-v0", seeds=(1, 2)),
+        Scenario("s2", "nh_envs/Tracking-v0", seeds=(1, 2)),
+    ]
     eps = [
-        _ep("s1", "a", 1, 0.1), _ep("s1", "a", 2, 0.3),  # mean 0.2
-        _ep("s1", "b", 1, 0.01), _ep("s1", "b", 2, 0.01, "failed"),  # small but failed once
-        _ep("s1", "c", 1, 0.2), _ep("s1", "c", 2, 0.2),  # ties with a
-        _ep("s2", "a", 1, 0.5), _ep("s2", "a", 2, 0.5),
-        _ep("s2", "b", 1, 0.1), _ep("s2", "b", 2, 0.1),
-        _ep("s2", "c", 1, 0.0, "not_applicable"), _ep("s2", "c", 2, 0.0, "not_applicable"),
+        _ep("s1", "a", 1, 0.1),
+        _ep("s1", "a", 2, 0.3),  # mean 0.2
+        _ep("s1", "b", 1, 0.01),
+        _ep("s1", "b", 2, 0.01, "failed"),  # small but failed once
+        _ep("s1", "c", 1, 0.2),
+        _ep("s1", "c", 2, 0.2),  # ties with a
+        _ep("s2", "a", 1, 0.5),
+        _ep("s2", "a", 2, 0.5),
+        _ep("s2", "b", 1, 0.1),
+        _ep("s2", "b", 2, 0.1),
+        _ep("s2", "c", 1, 0.0, "not_applicable"),
+        _ep("s2", "c", 2, 0.0, "not_applicable"),
     ]
     entries = aggregate(eps, scs, ["a", "b", "c"])
     rank = {(e.scenario, e.policy): e.rank for e in entries}
@@ -394,8 +435,10 @@ def test_harness_imports_no_torch_matplotlib_or_pygame():
     import subprocess
     import sys
 
-    code = ("import sys, nh_envs.evaluation, nh_envs.leaderboard, nh_envs.cli, nh_envs.suites; "
-            "print([m for m in ('torch', 'stable_baselines3', 'matplotlib', 'pygame', 'pymunk') "
-            "if m in sys.modules])")
+    code = (
+        "import sys, nh_envs.evaluation, nh_envs.leaderboard, nh_envs.cli, nh_envs.suites; "
+        "print([m for m in ('torch', 'stable_baselines3', 'matplotlib', 'pygame', 'pymunk') "
+        "if m in sys.modules])"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

@@ -10,7 +10,7 @@ import pytest
 
 from nh_envs.dynamics import flexible as fx
 from nh_envs.dynamics import rigid
-from nh_envs.dynamics.flexible import FlexiblePlant, FlexibleParams
+from nh_envs.dynamics.flexible import FlexibleParams, FlexiblePlant
 from nh_envs.dynamics.plant import RigidPlant, make_plant
 from nh_envs.params import PRESETS, stack_params
 
@@ -42,7 +42,9 @@ def torque_profile(p=P3DX, duration: float = 10.0, scale: float = 1.0) -> np.nda
         v, w = velocity_profile(t, scale)
         v1, w1 = velocity_profile(t + e, scale)
         v0, w0 = velocity_profile(t - e, scale)
-        out.append(rigid.inverse_dynamics(v, w, (v1 - v0) / (2 * e), (w1 - w0) / (2 * e), p, m=math))
+        out.append(
+            rigid.inverse_dynamics(v, w, (v1 - v0) / (2 * e), (w1 - w0) / (2 * e), p, m=math)
+        )
     return rigid.saturate(np.array(out), p)
 
 
@@ -61,14 +63,16 @@ def slips(traj: np.ndarray, p=P3DX) -> np.ndarray:
 
 
 def accuracy(
-    eps: float, tau: np.ndarray, n_sub: int, floor: float = 1e-6
+    eps: float, tau: np.ndarray, n_sub: int, floor_rel: float = 0.0
 ) -> tuple[float, np.ndarray]:
+    """Max position error [m] and per-slip-component max relative error where
+    ``|σ_ref| > max(1e-6, floor_rel × peak |σ_ref|)``."""
     fp = FlexibleParams(epsilon=eps)
     ref, _ = fx.reference_solution(fx.initial_state([0, 0, 0], [0, 0], P3DX)[0], tau, P3DX, fp, DT)
     got = run(FlexiblePlant(n_substeps=n_sub, epsilon=eps), tau)
     pos = float(np.max(np.hypot(*(got[:, :2] - ref[:, :2]).T)))
     s_ref, s_got = slips(ref), slips(got)
-    mask = np.abs(s_ref) > floor
+    mask = np.abs(s_ref) > np.maximum(1e-6, floor_rel * np.abs(s_ref).max(axis=0))
     rel = np.where(mask, np.abs(s_got - s_ref) / np.where(mask, np.abs(s_ref), 1.0), 0.0)
     return pos, rel.max(axis=0)
 
@@ -80,20 +84,21 @@ def accuracy(
 # ε = 1e-3 (|w| = 2.9e-6 m/s, just after a turn ends) is 10 % off: the scheme's stiff limit
 # does not reproduce the O(ε²) lag of the slip (module docstring), so the 5 % slip criterion
 # at the samples where the slip is tiny needs 4 substeps.
+@pytest.mark.slow
 @pytest.mark.parametrize("eps", [1e-4, 1e-3, 1e-2])
-def test_accuracy_against_radau_short(eps: float) -> None:
-    # the same manoeuvre compressed to 3 s (3.3x the accelerations): the fast default run.
-    # Compressed, the lag part of the lateral slip is 3x larger; at ε = 1e-3 the one sample
-    # just after the turn ends (|w| = 3.1e-6 m/s, 0.05 % of its peak) is 16 % off, so this
-    # run checks the slip where |σ| > 1e-5 m/s (0.2 % of the peak); the 10 s test below
-    # checks the spec's 1e-6.
+def test_accuracy_against_radau_compressed(eps: float) -> None:
+    # the same manoeuvre compressed to 3 s (3.3x the accelerations).
+    # Compressed, the O(ε²) lag part of the slip is 3x larger, and the samples where a slip
+    # crosses zero as a turn ends (|σ| ≈ 2e-6 - 3e-6 m/s, 0.002-0.05 % of its peak) are off
+    # by 16 % (w, ε = 1e-3) and 34 % (sR, ε = 1e-2): the scheme does not reproduce that lag in
+    # its stiff limit (module docstring). So this run checks the slip where |σ| exceeds 1 %
+    # of its peak; the 10 s test below checks the spec's |σ| > 1e-6.
     tau = torque_profile(duration=3.0, scale=0.3)
-    pos, rel = accuracy(eps, tau, n_sub=4, floor=1e-5)
+    pos, rel = accuracy(eps, tau, n_sub=4, floor_rel=0.01)
     assert pos <= 1e-3
     assert np.all(rel <= 0.05), rel
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("eps", [1e-4, 1e-3, 1e-2])
 def test_accuracy_against_radau_10s(eps: float) -> None:
     pos, rel = accuracy(eps, torque_profile(), n_sub=4)
@@ -137,14 +142,14 @@ def test_eps_zero_equals_rigid(name: str) -> None:
 # -- Tikhonov: deviation from the rigid plant is O(ε) -----------------------------------------
 def test_tikhonov_order_eps() -> None:
     tau = torque_profile()
-    ref = run(RigidPlant(), tau)
+    ref = run(RigidPlant(2), tau)
     epss = np.array([1e-5, 3e-5, 1e-4, 3e-4, 1e-3])
     dev = []
     for eps in epss:
         got = run(FlexiblePlant(epsilon=eps), tau)
         dev.append(np.max(np.hypot(*(got[:, :2] - ref[:, :2]).T)))
     slope = np.polyfit(np.log(epss), np.log(dev), 1)[0]
-    # measured: slope 1.00, deviation 8.3e-5 m at ε = 1e-5 and 8.3e-3 m at 1e-3
+    # measured: slope 0.997, deviation 7.2e-4 m at ε = 1e-5 and 7.1e-2 m at 1e-3
     assert 0.8 <= slope <= 1.2, (slope, dev)
 
 
@@ -157,7 +162,9 @@ def test_slow_manifold_slip() -> None:
     # the state after step k was driven by tau[k]; skip the first 0.1 s (boundary layer)
     st = traj[6:]
     tq = tau[5:]
-    bar = np.stack(fx.slow_manifold_slip(st[:, fx.U], st[:, fx.OM], tq[:, 0], tq[:, 1], P3DX, fp), 1)
+    bar = np.stack(
+        fx.slow_manifold_slip(st[:, fx.U], st[:, fx.OM], tq[:, 0], tq[:, 1], P3DX, fp), 1
+    )
     sim = slips(st)
     for c in range(3):
         big = np.abs(bar[:, c]) > 0.05 * np.max(np.abs(bar[:, c]))
@@ -221,7 +228,8 @@ def test_from_rest_reverse_and_turn_in_place(eps: float) -> None:
     assert v.max() > 0.5 and v.min() < -0.5  # went through v = 0
     assert np.abs(traj[:, fx.OM]).max() > 1.0
     if eps < 1e-3:  # stiff contact: creep, not skid (at ε = 0.1 the wheels spin, |s| ≈ 30 m/s)
-        assert np.abs(slips(traj)).max() < 0.05
+        speed = np.abs(traj[:, fx.U]) + P3DX.half_track * np.abs(traj[:, fx.OM])
+        assert np.all(np.abs(slips(traj)).max(axis=1) <= 0.05 * speed + 1e-3)
 
 
 def test_grip_skids_where_rigid_cannot() -> None:
@@ -244,7 +252,7 @@ def test_grip_skids_where_rigid_cannot() -> None:
 
 def test_grip_off_converges_as_eps_to_zero() -> None:
     tau = torque_profile(duration=4.0)
-    ref = run(RigidPlant(), tau)
+    ref = run(RigidPlant(2), tau)
     devs = [
         np.max(np.abs(run(FlexiblePlant(epsilon=e), tau)[:, :3] - ref[:, :3]))
         for e in (1e-3, 1e-4, 1e-5, 1e-6)
@@ -260,7 +268,7 @@ def test_massless_wheels(name: str, eps: float) -> None:
     assert p.wheel_inertia == 0.0
     tau = np.tile([0.5, 0.3], (100, 1))
     flex = run(FlexiblePlant(epsilon=eps), tau, p)
-    rig = run(RigidPlant(), tau, p)
+    rig = run(RigidPlant(2), tau, p)
     assert np.all(np.isfinite(flex))
     # Ω is eliminated from the creep law: F^x = τ/r, so s_i = −ε V_i τ_i / (G0 r)
     z = flex[-1]

@@ -50,8 +50,9 @@ def test_human_mode_on_the_dummy_driver():
 
 @pytest.mark.skipif("flexible" not in PLANTS, reason="flexible plant not registered")
 def test_slip_arrow_on_the_flexible_plant():
-    env = gym.make("nh_envs/Tracking-v0", render_mode="rgb_array", plant="flexible",
-                   epsilon=1e-2, duration=2.0)
+    env = gym.make(
+        "nh_envs/Tracking-v0", render_mode="rgb_array", plant="flexible", epsilon=1e-2, duration=2.0
+    )
     env.reset(seed=0)
     for _ in range(40):
         env.step(np.array([1.0, -0.2], dtype=np.float32))
@@ -69,8 +70,9 @@ def test_slip_arrow_on_the_flexible_plant():
 def test_record_video_wrapper(tmp_path):
     pytest.importorskip("moviepy")
     env = gym.make("nh_envs/Tracking-v0", render_mode="rgb_array", duration=0.5)
-    env = gym.wrappers.RecordVideo(env, str(tmp_path), episode_trigger=lambda i: True,
-                                   disable_logger=True)
+    env = gym.wrappers.RecordVideo(
+        env, str(tmp_path), episode_trigger=lambda i: True, disable_logger=True
+    )
     env.reset(seed=0)
     done = False
     while not done:

@@ -32,3 +32,7 @@ eval:
     heldout: {}
     nominal: {randomize: null}
 checkpoint_freq: 100000
+# the env's reward is nearly flat beyond ~0.3 m from the target (its Gaussian has σ = 0.1 m): a
+# first 200k-step run without shaping learned no approach (rmse_pos_ss 1.6 m); potential-based
+# shaping Φ = −2 ρ (policy-invariant) supplies the gradient toward the target.
+reward_shaping: {distance: 2.0}

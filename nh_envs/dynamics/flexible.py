@@ -81,6 +81,13 @@ implicit tableau, ``R(z) = [1 + z/(1 − z/2) − z/(2(1 − z))]/(1 − z/2)``:
 forces are dissipative for every ``ε ≥ 0`` and the fast modes are damped, not resolved.
 Explicit stability is needed only for the slow dynamics, exactly as in the rigid plant.
 
+Limitation (measured in ``tests/test_flexible.py``). In the stiff regime the slip lands on the
+slow manifold, but its O(ε²) lag behind the manifold is not reproduced (the scheme's stiff
+limit gives half of it; 2-10 % error at ``h μ`` ≈ 0.5-2). It is invisible in the pose
+(≤ 5.3e-5 m against Radau over 10 s at dt = 0.02, 2 substeps, ε ∈ [1e-4, 1e-2]) and in the
+slip where it is not tiny, but where a slip crosses zero (|σ| ≈ 3e-6 m/s, 0.05 % of its
+peak) it is 10 % off with 2 substeps and 4 % with 4.
+
 Asymptotic preservation (ε = 0). Then ``C_i`` drops out, every stage satisfies ``H V_i = 0``
 exactly and ``λ_i`` is the multiplier of the constraint; projecting the stages M-orthogonally
 onto ``ker H`` removes ``Hᵀλ``, leaving RK4 on the reduced (rigid) equations written in
@@ -93,7 +100,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Any, ClassVar
+from typing import Any, ClassVar, cast
 
 import numpy as np
 
@@ -204,10 +211,6 @@ def _massless(p: Any) -> Any:
     return (p.wheel_inertia == 0) * 1.0
 
 
-def _any(x: Any) -> bool:
-    return bool(np.any(x))
-
-
 def wheel_centre_speeds(
     u: Any, w: Any, om: Any, p: Any, delta: float, m: ModuleType = np
 ) -> tuple[Any, Any]:
@@ -218,9 +221,7 @@ def wheel_centre_speeds(
     return m.sqrt(vr * vr + base), m.sqrt(vl * vl + base)
 
 
-def slip_velocities(
-    u: Any, w: Any, om: Any, om_r: Any, om_l: Any, p: Any
-) -> tuple[Any, Any, Any]:
+def slip_velocities(u: Any, w: Any, om: Any, om_r: Any, om_l: Any, p: Any) -> tuple[Any, Any, Any]:
     """``σ = H ν5 = (w, sR, sL)`` [m/s]: lateral slip and longitudinal slips (models.md).
 
     ``sR = u + bω − r ΩR``, ``sL = u − bω − r ΩL``. Floats or ``(N,)`` arrays.
@@ -313,8 +314,16 @@ def contact_forces(
 
 
 def _spin_and_forces(
-    u: Any, w: Any, om: Any, om_r: Any, om_l: Any, tau_r: Any, tau_l: Any, p: Any,
-    fp: FlexibleParams, m: ModuleType,
+    u: Any,
+    w: Any,
+    om: Any,
+    om_r: Any,
+    om_l: Any,
+    tau_r: Any,
+    tau_l: Any,
+    p: Any,
+    fp: FlexibleParams,
+    m: ModuleType,
 ) -> tuple[Any, Any, Any, Any, Any, Any]:
     """``(ΩR, ΩL, F^x_R, F^y_R, F^x_L, F^y_L)`` with massless wheels eliminated."""
     chi = _massless(p)
@@ -334,8 +343,23 @@ def _spin_and_forces(
 
 
 def derivatives(
-    x: Any, y: Any, th: Any, phr: Any, phl: Any, u: Any, w: Any, om: Any, om_r: Any, om_l: Any,
-    tau_r: Any, tau_l: Any, d_v: Any, d_w: Any, p: Any, fp: FlexibleParams, m: ModuleType = np,
+    x: Any,
+    y: Any,
+    th: Any,
+    phr: Any,
+    phl: Any,
+    u: Any,
+    w: Any,
+    om: Any,
+    om_r: Any,
+    om_l: Any,
+    tau_r: Any,
+    tau_l: Any,
+    d_v: Any,
+    d_w: Any,
+    p: Any,
+    fp: FlexibleParams,
+    m: ModuleType = np,
 ) -> tuple[Any, ...]:
     """The continuous right-hand side ``ṡ`` (models.md, Newton-Euler above), ε > 0.
 
@@ -346,9 +370,7 @@ def derivatives(
     mass, a, b, r, iw = p.mass, p.com_offset, p.half_track, p.wheel_radius, p.wheel_inertia
     ma = mass * a
     i0 = p.inertia + ma * a
-    om_r, om_l, fxr, fyr, fxl, fyl = _spin_and_forces(
-        u, w, om, om_r, om_l, tau_r, tau_l, p, fp, m
-    )
+    om_r, om_l, fxr, fyr, fxl, fyl = _spin_and_forces(u, w, om, om_r, om_l, tau_r, tau_l, p, fp, m)
     ud = (d_v + fxr + fxl) / mass + om * w + a * om * om
     rw = fyr + fyl - mass * om * u  # m ẇ + m a ω̇
     ro = d_w + b * (fxr - fxl) - ma * om * u  # m a ẇ + I_0 ω̇
@@ -370,7 +392,7 @@ def rhs(
     state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, p: Any, fp: FlexibleParams
 ) -> np.ndarray:
     """Batched ``ṡ = f(s, τ, τ_d)``: ``(N, 10), (N, 2), (N, 2) -> (N, 10)`` (ε > 0)."""
-    out = derivatives(*state.T, *torque.T, *disturbance.T, p, fp, np)
+    out = cast(Any, derivatives)(*state.T, *torque.T, *disturbance.T, p, fp, np)
     return np.stack(out, axis=-1)
 
 
@@ -397,8 +419,18 @@ def contact_dissipation(
 
 
 def power_balance(
-    u: Any, w: Any, om: Any, om_r: Any, om_l: Any, tau_r: Any, tau_l: Any, p: Any,
-    fp: FlexibleParams, d_v: Any = 0.0, d_w: Any = 0.0, m: ModuleType = np,
+    u: Any,
+    w: Any,
+    om: Any,
+    om_r: Any,
+    om_l: Any,
+    tau_r: Any,
+    tau_l: Any,
+    p: Any,
+    fp: FlexibleParams,
+    d_v: Any = 0.0,
+    d_w: Any = 0.0,
+    m: ModuleType = np,
 ) -> tuple[Any, Any, Any, Any]:
     """``(wheel power τ·Ω, shaft friction power τ_f·Ω, contact dissipation, disturbance
     power)`` [W]: ``d/dt kinetic_energy = wheel − friction − contact + disturbance``.
@@ -415,8 +447,15 @@ def power_balance(
 
 
 def slow_manifold_slip(
-    v: Any, om: Any, tau_r: Any, tau_l: Any, p: Any, fp: FlexibleParams,
-    d_v: Any = 0.0, d_w: Any = 0.0, m: ModuleType = np,
+    v: Any,
+    om: Any,
+    tau_r: Any,
+    tau_l: Any,
+    p: Any,
+    fp: FlexibleParams,
+    d_v: Any = 0.0,
+    d_w: Any = 0.0,
+    m: ModuleType = np,
 ) -> tuple[Any, Any, Any]:
     """The quasi-steady slip ``µ̄ = (w̄, s̄R, s̄L)`` [m/s] on the slow manifold (models.md, 003 §3.2).
 
@@ -468,139 +507,228 @@ def initial_state(pose: np.ndarray, velocity: np.ndarray, p: Any) -> np.ndarray:
 
 
 # -- the integrator -----------------------------------------------------------------------
+def _any(x: Any) -> bool:
+    if type(x) is float:
+        return x != 0.0
+    return bool(np.any(x))
+
+
 def _substep(
-    s: tuple[Any, ...], tau_r: Any, tau_l: Any, d_v: Any, d_w: Any, p: Any,
-    fp: FlexibleParams, h: float, m: ModuleType,
+    s: tuple[Any, ...],
+    tau_r: Any,
+    tau_l: Any,
+    d_v: Any,
+    d_w: Any,
+    p: Any,
+    fp: FlexibleParams,
+    h: float,
+    m: ModuleType,
 ) -> tuple[Any, ...]:
-    """One IMEX substep of size ``h`` (module docstring). Components in, components out."""
+    """One IMEX substep of size ``h`` (module docstring), unrolled. Components in and out."""
     x, y, th, phr, phl, u, w, om, omr, oml = s
     mass, a, b, r, iw = p.mass, p.com_offset, p.half_track, p.wheel_radius, p.wheel_inertia
     ma = mass * a
     i0 = p.inertia + ma * a
-    eps, delta = fp.epsilon, fp.delta
+    eps, delta2 = fp.epsilon, fp.delta * fp.delta
     grip = fp.grip is not None
     chi = _massless(p)
-    has_massless = _any(chi)
-    has_friction = _any(p.viscous_friction) or _any(p.coulomb_friction)
+    massless = _any(chi)
+    friction = _any(p.viscous_friction) or _any(p.coulomb_friction)
     rr = r * r
-    # momenta of the state, M ν_n
-    m_u, m_w, m_o, m_r, m_l = mass * u, mass * w + ma * om, ma * w + i0 * om, iw * omr, iw * oml
-    # stage values (u, w, ω, ΩR, ΩL); explicit forces f and kinematic rates per stage
-    su, sw, so, sr, sl = u, w, om, omr, oml
-    if has_massless:
-        v_r, v_l = wheel_centre_speeds(su, sw, so, p, delta, m)
-        a_r, a_l = massless_wheel_speeds(su, so, v_r, v_l, tau_r, tau_l, p, fp, m)
-        sr = chi * a_r + (1.0 - chi) * sr
-        sl = chi * a_l + (1.0 - chi) * sl
-    fs: list[tuple[Any, ...]] = []
-    ks: list[tuple[Any, ...]] = []
-    lams: list[tuple[Any, Any, Any]] = []
-    for i in range(5):
-        if i > 0:
-            # -- implicit stage i: R_i, then eliminate ----------------------------------
-            ru, rw, ro, rr_, rl_ = m_u, m_w, m_o, m_r, m_l
-            for j, c in enumerate(_AE[i]):
-                if c != 0.0:
-                    fu, fw, fo, fr, fl = fs[j]
-                    hc = h * c
-                    ru = ru + hc * fu
-                    rw = rw + hc * fw
-                    ro = ro + hc * fo
-                    rr_ = rr_ + hc * fr
-                    rl_ = rl_ + hc * fl
-            coeffs = _AI[i]
-            for j in range(i - 1):
-                c = coeffs[j]
-                if c != 0.0:
-                    lw, lr, ll = lams[j]
-                    hc = h * c
-                    ru = ru + hc * (lr + ll)
-                    rw = rw + hc * lw
-                    ro = ro + hc * b * (lr - ll)
-                    rr_ = rr_ - hc * r * lr
-                    rl_ = rl_ - hc * r * ll
-            g = h * coeffs[i - 1]
-            # compliance frozen at the previous stage
-            vr_ = su + b * so
-            vl_ = su - b * so
-            base = sw * sw + delta * delta
-            v_r = m.sqrt(vr_ * vr_ + base)
-            v_l = m.sqrt(vl_ * vl_ + base)
-            if grip:
-                gr, gl = grip_factors(vr_ - r * sr, vl_ - r * sl, sw, v_r, v_l, p, fp, m)
-                e_r = eps * v_r / (G0 * gr)
-                e_l = eps * v_l / (G0 * gl)
-                c_w = eps / (D0 * (gr / v_r + gl / v_l))
-            else:
-                e_r = eps * v_r / G0
-                e_l = eps * v_l / G0
-                c_w = eps * v_r * v_l / (D0 * (v_r + v_l))
-            # wheel rows: λ^x_i = α_i + β_i (u ± bω)
-            den_r = g * rr + iw * e_r
-            den_l = g * rr + iw * e_l
-            al_r, al_l = r * rr_ / den_r, r * rl_ / den_l
-            be_r, be_l = -iw / den_r, -iw / den_l
-            bp, bm = be_r + be_l, be_r - be_l
-            ap, am = al_r + al_l, al_r - al_l
-            # 3x3 system in (u, w, ω), pivots >= m, >= g, >= I_G
-            a11 = mass - g * bp
-            a13 = -g * b * bm
-            a22 = c_w * mass + g
-            a23 = c_w * ma
-            a33 = i0 - g * b * b * bp
-            r1 = ru + g * ap
-            r2 = c_w * rw
-            r3 = ro + g * b * am
-            piv = a33 - ma * a23 / a22 - a13 * a13 / a11
-            so = (r3 - ma * r2 / a22 - a13 * r1 / a11) / piv
-            su = (r1 - a13 * so) / a11
-            sw = (r2 - a23 * so) / a22
-            lam_w = (mass * sw + ma * so - rw) / g
-            lam_r = al_r + be_r * (su + b * so)
-            lam_l = al_l + be_l * (su - b * so)
-            sr = (su + b * so + e_r * lam_r) / r
-            sl = (su - b * so + e_l * lam_l) / r
-            if has_massless:
-                v_r, v_l = wheel_centre_speeds(su, sw, so, p, delta, m)
-                a_r, a_l = massless_wheel_speeds(su, so, v_r, v_l, tau_r, tau_l, p, fp, m)
-                sr = chi * a_r + (1.0 - chi) * sr
-                sl = chi * a_l + (1.0 - chi) * sl
-            lams.append((lam_w, lam_r, lam_l))
-        if i == 4:
-            break
-        # -- explicit forces and kinematics at stage i -----------------------------------
-        if has_friction:
+    bb = b * b
+    sqrt = m.sqrt
+
+    def solve(
+        ru: Any,
+        rw: Any,
+        ro: Any,
+        r_r: Any,
+        r_l: Any,
+        g: float,
+        su: Any,
+        sw: Any,
+        so: Any,
+        sr: Any,
+        sl: Any,
+    ) -> tuple[Any, ...]:
+        # compliance frozen at the previous stage (su, sw, so, sr, sl)
+        vr_ = su + b * so
+        vl_ = su - b * so
+        base = sw * sw + delta2
+        v_r = sqrt(vr_ * vr_ + base)
+        v_l = sqrt(vl_ * vl_ + base)
+        if grip:
+            gr, gl = grip_factors(vr_ - r * sr, vl_ - r * sl, sw, v_r, v_l, p, fp, m)
+            e_r = eps * v_r / (G0 * gr)
+            e_l = eps * v_l / (G0 * gl)
+            c_w = eps / (D0 * (gr / v_r + gl / v_l))
+        else:
+            e_r = eps * v_r / G0
+            e_l = eps * v_l / G0
+            c_w = eps * v_r * v_l / (D0 * (v_r + v_l))
+        # wheel rows: λ^x_i = α_i + β_i (u ± bω)
+        den_r = g * rr + iw * e_r
+        den_l = g * rr + iw * e_l
+        al_r = r * r_r / den_r
+        al_l = r * r_l / den_l
+        be_r = -iw / den_r
+        be_l = -iw / den_l
+        bp = be_r + be_l
+        bm = be_r - be_l
+        # 3x3 system in (u, w, ω); pivots >= m, >= g, >= I_G
+        a11 = mass - g * bp
+        a13 = -g * b * bm
+        a22 = c_w * mass + g
+        a23 = c_w * ma
+        r1 = ru + g * (al_r + al_l)
+        r2 = c_w * rw
+        r3 = ro + g * b * (al_r - al_l)
+        piv = i0 - g * bb * bp - ma * a23 / a22 - a13 * a13 / a11
+        so = (r3 - ma * r2 / a22 - a13 * r1 / a11) / piv
+        su = (r1 - a13 * so) / a11
+        sw = (r2 - a23 * so) / a22
+        lam_w = (mass * sw + ma * so - rw) / g
+        roll_r = su + b * so
+        roll_l = su - b * so
+        lam_r = al_r + be_r * roll_r
+        lam_l = al_l + be_l * roll_l
+        sr = (roll_r + e_r * lam_r) / r
+        sl = (roll_l + e_l * lam_l) / r
+        if massless:
+            v_r, v_l = wheel_centre_speeds(su, sw, so, p, fp.delta, m)
+            a_r, a_l = massless_wheel_speeds(su, so, v_r, v_l, tau_r, tau_l, p, fp, m)
+            sr = chi * a_r + (1.0 - chi) * sr
+            sl = chi * a_l + (1.0 - chi) * sl
+        return su, sw, so, sr, sl, lam_w, lam_r, lam_l
+
+    def forces(su: Any, sw: Any, so: Any, sr: Any, sl: Any) -> tuple[Any, ...]:
+        # explicit generalised forces f (momentum rates without the contact forces)
+        if friction:
             f_r = tau_r - rigid.shaft_friction(sr, p, m)
             f_l = tau_l - rigid.shaft_friction(sl, p, m)
         else:
             f_r, f_l = tau_r, tau_l
         fu = d_v + mass * so * sw + ma * so * so
         fo = d_w - ma * so * su
-        if has_massless:
+        if massless:
             fu = fu + chi * (f_r + f_l) / r
             fo = fo + chi * b * (f_r - f_l) / r
             f_r = (1.0 - chi) * f_r
             f_l = (1.0 - chi) * f_l
-        fs.append((fu, -mass * so * su, fo, f_r, f_l))
-        c, sn = m.cos(th if i == 0 else th_i), m.sin(th if i == 0 else th_i)
-        ks.append((su * c - sw * sn, su * sn + sw * c, so, sr, sl))
-        if i < 3:
-            ci = h * _AE[i + 1][i]  # the next stage's θ (explicit RK4 rows are single-entry)
-            th_i = th + ci * so
-    # pose and wheel angles: the RK4 weights
-    out = [x, y, th, phr, phl]
-    wts = _AE[4]
-    for k in range(5):
-        acc = out[k]
-        for j in range(4):
-            acc = acc + h * wts[j] * ks[j][k]
-        out[k] = acc
-    return (*out, su, sw, so, sr, sl)
+        return fu, -mass * so * su, fo, f_r, f_l
+
+    # momenta of the state, M ν_n
+    m_u = mass * u
+    m_w = mass * w + ma * om
+    m_o = ma * w + i0 * om
+    m_r = iw * omr
+    m_l = iw * oml
+    if massless:
+        v_r, v_l = wheel_centre_speeds(u, w, om, p, fp.delta, m)
+        a_r, a_l = massless_wheel_speeds(u, om, v_r, v_l, tau_r, tau_l, p, fp, m)
+        omr = chi * a_r + (1.0 - chi) * omr
+        oml = chi * a_l + (1.0 - chi) * oml
+    hh = 0.5 * h
+    # stage 1: the state
+    f1u, f1w, f1o, f1r, f1l = forces(u, w, om, omr, oml)
+    c1, s1 = m.cos(th), m.sin(th)
+    # stage 2: R = Mν + h/2 f1; a^I_22 = 1/2
+    u2, w2, o2, r2_, l2_, lw2, lr2, ll2 = solve(
+        m_u + hh * f1u,
+        m_w + hh * f1w,
+        m_o + hh * f1o,
+        m_r + hh * f1r,
+        m_l + hh * f1l,
+        hh,
+        u,
+        w,
+        om,
+        omr,
+        oml,
+    )
+    f2u, f2w, f2o, f2r, f2l = forces(u2, w2, o2, r2_, l2_)
+    th2 = th + hh * om
+    c2, s2 = m.cos(th2), m.sin(th2)
+    # stage 3: R = Mν + h/2 f2; a^I_33 = 1/2 (a^I_32 = 0)
+    u3, w3, o3, r3_, l3_, lw3, lr3, ll3 = solve(
+        m_u + hh * f2u,
+        m_w + hh * f2w,
+        m_o + hh * f2o,
+        m_r + hh * f2r,
+        m_l + hh * f2l,
+        hh,
+        u2,
+        w2,
+        o2,
+        r2_,
+        l2_,
+    )
+    f3u, f3w, f3o, f3r, f3l = forces(u3, w3, o3, r3_, l3_)
+    th3 = th + hh * o2
+    c3, s3 = m.cos(th3), m.sin(th3)
+    # stage 4: R = Mν + h f3; a^I_44 = 1
+    u4, w4, o4, r4_, l4_, lw4, lr4, ll4 = solve(
+        m_u + h * f3u,
+        m_w + h * f3w,
+        m_o + h * f3o,
+        m_r + h * f3r,
+        m_l + h * f3l,
+        h,
+        u3,
+        w3,
+        o3,
+        r3_,
+        l3_,
+    )
+    f4u, f4w, f4o, f4r, f4l = forces(u4, w4, o4, r4_, l4_)
+    th4 = th + h * o3
+    c4, s4 = m.cos(th4), m.sin(th4)
+    # stage 5: R = Mν + h Σ b_E f + h (½ Hᵀλ2 + ½ Hᵀλ3 − ½ Hᵀλ4); a^I_55 = 1/2
+    h6, h3 = h / 6.0, h / 3.0
+    lw = hh * (lw2 + lw3 - lw4)
+    lr = hh * (lr2 + lr3 - lr4)
+    ll = hh * (ll2 + ll3 - ll4)
+    u5, w5, o5, r5_, l5_, _, _, _ = solve(
+        m_u + h6 * (f1u + f4u) + h3 * (f2u + f3u) + lr + ll,
+        m_w + h6 * (f1w + f4w) + h3 * (f2w + f3w) + lw,
+        m_o + h6 * (f1o + f4o) + h3 * (f2o + f3o) + b * (lr - ll),
+        m_r + h6 * (f1r + f4r) + h3 * (f2r + f3r) - r * lr,
+        m_l + h6 * (f1l + f4l) + h3 * (f2l + f3l) - r * ll,
+        hh,
+        u4,
+        w4,
+        o4,
+        r4_,
+        l4_,
+    )
+    # pose and wheel angles: RK4 weights on the stage kinematics
+    x = (
+        x
+        + h6 * (u * c1 - w * s1 + u4 * c4 - w4 * s4)
+        + h3 * (u2 * c2 - w2 * s2 + u3 * c3 - w3 * s3)
+    )
+    y = (
+        y
+        + h6 * (u * s1 + w * c1 + u4 * s4 + w4 * c4)
+        + h3 * (u2 * s2 + w2 * c2 + u3 * s3 + w3 * c3)
+    )
+    th = th + h6 * (om + o4) + h3 * (o2 + o3)
+    phr = phr + h6 * (omr + r4_) + h3 * (r2_ + r3_)
+    phl = phl + h6 * (oml + l4_) + h3 * (l2_ + l3_)
+    return (x, y, th, phr, phl, u5, w5, o5, r5_, l5_)
 
 
 def step_components(
-    s: tuple[Any, ...], tau_r: Any, tau_l: Any, d_v: Any, d_w: Any, p: Any,
-    fp: FlexibleParams, dt: float, n_sub: int, m: ModuleType = np,
+    s: tuple[Any, ...],
+    tau_r: Any,
+    tau_l: Any,
+    d_v: Any,
+    d_w: Any,
+    p: Any,
+    fp: FlexibleParams,
+    dt: float,
+    n_sub: int,
+    m: ModuleType = np,
 ) -> tuple[Any, ...]:
     """Advance the component tuple ``s`` by ``dt`` in ``n_sub`` IMEX substeps (torques held,
     already saturated). Floats with ``m = math`` or ``(N,)`` arrays with ``numpy``."""
@@ -613,14 +741,19 @@ def step_components(
 
 
 def step(
-    state: np.ndarray, torque: np.ndarray, p: Any, fp: FlexibleParams, dt: float,
-    n_sub: int = 2, disturbance: np.ndarray | None = None,
+    state: np.ndarray,
+    torque: np.ndarray,
+    p: Any,
+    fp: FlexibleParams,
+    dt: float,
+    n_sub: int = 2,
+    disturbance: np.ndarray | None = None,
 ) -> np.ndarray:
     """Batched flexible step ``(N, 10) -> (N, 10)``: saturate τ, then the IMEX scheme."""
     state = np.asarray(state, dtype=float)
     tau = rigid.saturate(np.asarray(torque, dtype=float), p)
     d = np.zeros_like(tau) if disturbance is None else np.asarray(disturbance, dtype=float)
-    out = step_components(tuple(state.T), *tau.T, *d.T, p, fp, dt, n_sub, np)
+    out = cast(Any, step_components)(tuple(state.T), *tau.T, *d.T, p, fp, dt, n_sub, np)
     return np.stack(out, axis=-1)
 
 
@@ -635,7 +768,14 @@ class FlexiblePlant(Plant):
     state_dim = STATE_DIM
     options: ClassVar[dict[str, Any]] = {"epsilon": 3e-5, "grip": None, "delta": 0.01}
 
-    def __init__(self, n_substeps: int = 2, **options: Any) -> None:
+    #: substeps per control period when ``n_substeps`` is None. Two (h = 10 ms at dt = 0.02)
+    #: keep the step within 2x the rigid step; against Radau over 10 s the position error is
+    #: <= 5.3e-5 m for ε in [1e-4, 1e-2]. The slip is within 5 % wherever |σ| > 1e-6 with 4
+    #: substeps; with 2, one sample at ε = 1e-3 where |w| = 2.9e-6 m/s is 10 % off
+    #: (``tests/test_flexible.py``).
+    default_substeps: ClassVar[int] = 2
+
+    def __init__(self, n_substeps: int | None = None, **options: Any) -> None:
         super().__init__(n_substeps, **options)
         self.params = FlexibleParams(
             epsilon=float(self.config["epsilon"]),
@@ -643,13 +783,17 @@ class FlexiblePlant(Plant):
             delta=float(self.config["delta"]),
         )
 
+    def substeps(self, robot: Any = None) -> int:
+        """Substeps per control period: ``n_substeps``, or :attr:`default_substeps`."""
+        return self.default_substeps if self.n_substeps is None else self.n_substeps
+
     def initial_state(self, pose: np.ndarray, velocity: np.ndarray, robot: Any) -> np.ndarray:
         return initial_state(pose, velocity, robot)
 
     def step(
         self, state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, robot: Any, dt: float
     ) -> np.ndarray:
-        return step(state, torque, robot, self.params, dt, self.n_substeps, disturbance)
+        return step(state, torque, robot, self.params, dt, self.substeps(robot), disturbance)
 
     def observe(self, state: np.ndarray, robot: Any) -> dict[str, np.ndarray]:
         u, w, om, om_r, om_l = (state[:, k] for k in (U, WLAT, OM, OMR, OML))
@@ -661,14 +805,26 @@ class FlexiblePlant(Plant):
         }
 
     def step_scalar(
-        self, s: tuple[float, ...], torque: tuple[float, float], disturbance: tuple[float, float],
-        robot: Any, dt: float,
+        self,
+        s: tuple[float, ...],
+        torque: tuple[float, float],
+        disturbance: tuple[float, float],
+        robot: Any,
+        dt: float,
     ) -> tuple[float, ...]:
         lim = robot.torque_limit
         tr = min(max(torque[0], -lim), lim)
         tl = min(max(torque[1], -lim), lim)
         return step_components(
-            s, tr, tl, disturbance[0], disturbance[1], robot, self.params, dt, self.n_substeps,
+            s,
+            tr,
+            tl,
+            disturbance[0],
+            disturbance[1],
+            robot,
+            self.params,
+            dt,
+            self.substeps(robot),
             math,
         )
 
@@ -707,13 +863,13 @@ def reference_solution(
         args = (float(tau[k, 0]), float(tau[k, 1]), float(dist[k, 0]), float(dist[k, 1]))
 
         def fun(t: float, z: np.ndarray, args: tuple[float, ...] = args) -> list[float]:
-            return list(derivatives(*(float(c) for c in z), *args, p, fp, math))
+            return list(cast(Any, derivatives)(*(float(c) for c in z), *args, p, fp, math))
 
         def jac(t: float, z: np.ndarray, args: tuple[float, ...] = args) -> np.ndarray:
             hs = 1e-7 * np.maximum(np.abs(z), 1e-3)
             zz = z[:, None] + np.diag(hs)
             zz = np.concatenate([z[:, None], zz], axis=1)
-            f = np.array(derivatives(*zz, *args, p, fp, np))
+            f = np.array(cast(Any, derivatives)(*zz, *args, p, fp, np))
             return (f[:, 1:] - f[:, :1]) / hs
 
         sol = solve_ivp(fun, (0.0, dt), s, method="Radau", rtol=rtol, atol=atol, jac=jac)
