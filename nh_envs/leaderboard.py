@@ -414,8 +414,9 @@ def write_markdown(res: BenchResult, path: str, command: str, plots: Sequence[st
             lines.append(f"* `{e.scenario}` / `{e.policy}` ({what}): {_md_escape(e.reason)}")
     if plots:
         lines += ["", "## Plots", ""]
-        bars = [p for p in plots if os.path.basename(p) == "rmse_pos.png"]
-        lines += [f"![rmse_pos per scenario and policy]({p})" for p in bars]
+        for metric in ("rmse_pos", "rmse_pos_ss"):
+            bars = [p for p in plots if os.path.basename(p) == f"{metric}.png"]
+            lines += [f"![{metric} per scenario and policy]({p})" for p in bars]
         lines += ["", "| scenario | trajectories | error | torques |", "|---|---|---|---|"]
         for sc in res.scenarios:
             links = []

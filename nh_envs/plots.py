@@ -156,7 +156,7 @@ def plot_bars(
     """Grouped bars of ``metric`` (mean, 95 % interval as error bars; log scale) per scenario
     and policy, centred on the scenario; a policy without a bar did not run it (n/a, error)."""
     cell = {(e.scenario, e.policy): e for e in entries}
-    n_s, n_p = len(scenarios), max(len(policies), 1)
+    n_s = len(scenarios)
     fig = _figure((max(8.0, 0.45 * n_s + 2.0), 5.0))
     ax = fig.add_subplot()
     colors = colors or policy_colors(list(policies))
@@ -186,9 +186,9 @@ def plot_bars(
     ax.set_xticks(x)
     ax.set_xticklabels(scenarios, rotation=60, ha="right", fontsize=7)
     ax.set_ylabel(f"{metric} [m]")
-    ax.set_title(f"{metric} per scenario and policy (mean over seeds, 95 % interval)")
+    ax.set_title(f"{metric} per scenario and policy (mean over the seeds, 95 % interval)")
     ax.grid(True, axis="y", alpha=0.3)
-    ax.legend(fontsize=7, ncols=min(n_p, 6), loc="upper left")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))  # outside, right
     return _save(fig, path)
 
 
@@ -208,7 +208,8 @@ def plot_bench(
     """Every plot of a :class:`~nh_envs.leaderboard.BenchResult` into ``out_dir``.
 
     Per scenario ``<name>_trajectory.png``, ``<name>_error.png``, ``<name>_torque.png`` (the
-    first seed's episode of each policy that ran it), then ``rmse_pos.png``; ``n_jobs``
+    first seed's episode of each policy that ran it), then ``rmse_pos.png`` and
+    ``rmse_pos_ss.png`` (the headline metric); ``n_jobs``
     processes draw the scenarios.
     """
     _mpl()
@@ -238,16 +239,18 @@ def plot_bench(
         for w in work:
             if w[1]:
                 done[w[0]] = _plot_scenario(*w)
-            if progress is not None:
-                progress(1)
+                if progress is not None:
+                    progress(1)
     paths = [p for w in work for p in done.get(w[0], [])]
-    paths.append(
-        plot_bars(
-            res.entries,
-            [sc.name for sc in res.scenarios],
-            names,
-            os.path.join(out_dir, "rmse_pos.png"),
-            colors=colors,
+    for metric in ("rmse_pos", "rmse_pos_ss"):  # the spec's chart and the headline metric
+        paths.append(
+            plot_bars(
+                res.entries,
+                [sc.name for sc in res.scenarios],
+                names,
+                os.path.join(out_dir, f"{metric}.png"),
+                metric=metric,
+                colors=colors,
+            )
         )
-    )
     return paths

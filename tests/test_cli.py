@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import sys
 
 import pytest
@@ -175,7 +174,13 @@ def test_bench_smoke_end_to_end(tmp_path, capsys):
         capsys, "bench", "--suite", "smoke", "--policies", "all", "--out", str(out), "--n-jobs", "2"
     )
     assert rc == 0, err
-    for name in ("leaderboard.csv", "leaderboard.md", "run.json", "plots/rmse_pos.png"):
+    for name in (
+        "leaderboard.csv",
+        "leaderboard.md",
+        "run.json",
+        "plots/rmse_pos.png",
+        "plots/rmse_pos_ss.png",
+    ):
         assert (out / name).is_file(), name
     with open(out / "leaderboard.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
@@ -202,4 +207,4 @@ def test_bench_smoke_end_to_end(tmp_path, capsys):
             assert (out / "plots" / f"{sc}_{kind}.png").is_file()
     assert run["suite"] == "smoke" and run["seeds"] and run["versions"]["numpy"]
     assert "bench --suite smoke" in run["command"]
-    assert "git_commit" in run and os.path.isabs(run["argv"][0]) or run["argv"]
+    assert "git_commit" in run and run["versions"]["gymnasium"]

@@ -16,7 +16,7 @@ hyperparams:
   batch_size: 256
   n_epochs: 10
   learning_rate: lin_3e-4
-  gamma: 0.995
+  gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
@@ -32,7 +32,8 @@ eval:
     heldout: {}
     nominal: {randomize: null}
 checkpoint_freq: 100000
-# the env's reward is nearly flat beyond ~0.3 m from the target (its Gaussian has σ = 0.1 m): a
-# first 200k-step run without shaping learned no approach (rmse_pos_ss 1.6 m); potential-based
-# shaping Φ = −2 ρ (policy-invariant) supplies the gradient toward the target.
-reward_shaping: {distance: 2.0}
+# the env's reward is nearly flat beyond ~0.3 m from the target (its Gaussian has σ = 0.1 m) while
+# its heading term pays for aligning anywhere: a 400k-step run with Φ = −2 ρ still learned to
+# align without approaching (rmse_pos_ss 1.2-1.5 m). Potential-based shaping Φ = −20 ρ
+# (policy-invariant) makes approaching worth as much per step as the heading term.
+reward_shaping: {distance: 20.0}

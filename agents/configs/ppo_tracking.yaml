@@ -3,7 +3,7 @@
 # of shared/spec/benchmarks.md (PPO [128, 128], n_steps 256 x 8 envs, batch 256, 10 epochs,
 # lr 3e-4 decaying linearly, log_std_init -0.5, VecNormalize).
 algo: ppo
-timesteps: 400000
+timesteps: 1000000
 n_envs: 8
 env_kwargs:
   reference: random_spline

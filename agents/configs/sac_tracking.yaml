@@ -10,7 +10,7 @@ env_kwargs:
   duration: 20.0
   randomize:
     reference: [random_spline, circle, lemniscate, figure_eight]
-    speed: [0.2, 0.5]
+    speed: [0.2, 0.7]
     radius: [0.8, 2.0]
     scale: [1.0, 2.0]
     extent: [2.0, 3.5]
@@ -20,7 +20,7 @@ env_kwargs:
     wheel_radius: [0.88, 1.12]
     half_track: [0.88, 1.12]
     viscous_friction: [0.0, 0.02]
-    coulomb_friction: [0.0, 0.05]
+    coulomb_friction: [0.0, 0.12]
     disturbance: [0.0, 1.0]
 hyperparams:
   learning_rate: 3.0e-4
@@ -42,5 +42,6 @@ eval:
   scenarios:
     heldout: {}
     spline_nominal: {randomize: null, reference: random_spline, seed: 3}
+    payload_lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0, mismatch: {mass: 1.5, inertia: 1.5}}
   baselines: [backstepping]
 checkpoint_freq: 100000
