@@ -25,6 +25,8 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from .metrics import METRICS as _METRICS
+
 __all__ = ["main", "build_parser"]
 
 _RL_HINT = "pip install 'nh-envs[rl]'"
@@ -163,20 +165,7 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 # -- eval --------------------------------------------------------------------------------------
-_EVAL_COLS = (
-    "rmse_pos",
-    "rmse_pos_ss",
-    "max_pos",
-    "rmse_heading",
-    "rmse_vel",
-    "effort",
-    "saturation",
-    "torque_rate",
-    "peak_slip",
-    "success",
-    "failed",
-    "step_cost_us",
-)
+_EVAL_COLS = _METRICS  # every metric of benchmarks.md, in table order
 
 
 def cmd_eval(args: argparse.Namespace) -> int:

@@ -46,20 +46,7 @@ __all__ = [
 ]
 
 #: the columns of the Markdown table (all metrics are in the CSV)
-LEADERBOARD_METRICS = (
-    "rmse_pos_ss",
-    "rmse_pos",
-    "max_pos",
-    "rmse_heading",
-    "rmse_vel",
-    "effort",
-    "saturation",
-    "torque_rate",
-    "peak_slip",
-    "success",
-    "failed",
-    "step_cost_us",
-)
+LEADERBOARD_METRICS = (_m.HEADLINE, *(m for m in _m.METRICS if m != _m.HEADLINE))
 _UNITS = {
     "rmse_pos_ss": "m",
     "rmse_pos": "m",
