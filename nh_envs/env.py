@@ -16,7 +16,14 @@ from .dynamics.disturbance import Disturbance, DisturbanceSpec, make_disturbance
 from .dynamics.plant import Plant
 from .dynamics.rigid import body_velocity
 from .params import RobotParams, get_robot
-from .references import Path, Reference, TargetPose, make_path, make_reference
+from .references import (
+    Path,
+    Reference,
+    TargetPose,
+    check_feasible,
+    make_path,
+    make_reference,
+)
 from .tasks import (
     TASKS,
     ParkingTask,
@@ -556,6 +563,8 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             self.randomize = self.randomizer.to_dict()
         self.nominal_robot: RobotParams = self.config.robot
         self.true_robot: RobotParams = self.config.true_robot()
+        if isinstance(self.task, TrackingTask):  # an infeasible request warns (models.md)
+            check_feasible(self.task.reference, self.true_robot, duration=self.config.duration)
 
         names = self._observation_names(self.task)
         self.observation_names: tuple[str, ...] = names

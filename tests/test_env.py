@@ -290,3 +290,8 @@ def test_vector_env_batch_and_errors():
     bad[5, 1] = np.nan
     with pytest.raises(ValueError, match="finite"):
         venv.step(bad)
+
+
+def test_infeasible_reference_warns():
+    with pytest.warns(UserWarning, match="infeasible reference"):
+        gym.make("nh_envs/Tracking-v0", reference="lemniscate", scale=1.0, period=3.0)
