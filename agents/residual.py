@@ -91,4 +91,4 @@ class ResidualWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray
             self._base_action = self._baseline_action(info, False)
         info["baseline_action"] = self._base_action.copy()
         info["residual_action"] = correction
-        return obs, reward, terminated, truncated, info
+        return obs, float(reward), terminated, truncated, info

@@ -576,10 +576,10 @@ def resolve_run(args: TrainArgs) -> tuple[AgentConfig, dict[str, Any], str]:
         res = dataclasses.replace(res, baseline=args.residual)
         over["residual"] = res
     if args.residual_scale is not None:
-        res = over.get("residual", cfg.residual)
-        if res is None:
+        cur: ResidualConfig | None = over.get("residual", cfg.residual)
+        if cur is None:
             raise ValueError("--residual-scale needs --residual BASELINE (or a residual config)")
-        over["residual"] = dataclasses.replace(res, scale=float(args.residual_scale))
+        over["residual"] = dataclasses.replace(cur, scale=float(args.residual_scale))
     cfg = dataclasses.replace(cfg, **over)
     env_kwargs = _merge(cfg.env_kwargs, args.env_kwargs)
     return cfg, env_kwargs, task

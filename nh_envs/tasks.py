@@ -74,7 +74,11 @@ def wrap_angle(a: Any, m: ModuleType = np) -> Any:
 
 def to_body_frame(dx: Any, dy: Any, th: Any, m: ModuleType = np) -> tuple[Any, Any]:
     """World offset ``(dx, dy)`` expressed in the robot frame of heading ``θ``."""
-    c, s = m.cos(th), m.sin(th)
+    return rotate_to_body(dx, dy, m.cos(th), m.sin(th))
+
+
+def rotate_to_body(dx: Any, dy: Any, c: Any, s: Any) -> tuple[Any, Any]:
+    """:func:`to_body_frame` with ``cos θ, sin θ`` already known."""
     return c * dx + s * dy, -s * dx + c * dy
 
 
@@ -209,11 +213,13 @@ class TrackingTask(Task):
         self, t: Any, x: Any, y: Any, th: Any, v: Any, w: Any, mem: Any, m: ModuleType
     ) -> TaskOut:
         ref = self.reference.sample(t, m)
-        e1, e2, e3 = tracking_errors(x, y, th, ref.x, ref.y, ref.theta, m)
+        c, s = m.cos(th), m.sin(th)
+        e1, e2 = rotate_to_body(ref.x - x, ref.y - y, c, s)  # tracking_errors, cos/sin shared
+        e3 = wrap_angle(ref.theta - th, m)
         obs = [e1, e2, m.sin(e3), m.cos(e3), v, w, ref.v, ref.omega, ref.dv, ref.domega]
         for h in LOOKAHEAD_TIMES:
             px, py = self.reference.position(t + h, m)
-            bx, by = to_body_frame(px - x, py - y, th, m)
+            bx, by = rotate_to_body(px - x, py - y, c, s)
             obs.append(bx)
             obs.append(by)
         dist = m.sqrt(e1 * e1 + e2 * e2)

@@ -188,11 +188,18 @@ class NonholonomicVectorEnv(VectorEnv):
         finite = self.plant.is_finite(new_state)
         failed = active & ~finite
         ok = active & finite
-        self._state[ok] = new_state[ok]
-        self._k[active] += 1
-        self._torque[ok] = torque[ok]
-        pa = self._prev_action.copy()
-        self._prev_action[active] = a[active]
+        pa = self._prev_action
+        if ok.all():  # the common case: whole-array updates, no boolean indexing
+            self._state = new_state
+            self._k += 1
+            self._torque = torque
+            self._prev_action = a.copy()
+        else:
+            self._state[ok] = new_state[ok]
+            self._k[active] += 1
+            self._torque[ok] = torque[ok]
+            self._prev_action = pa.copy()
+            self._prev_action[active] = a[active]
         if resetting.any():
             self._reset_rows(np.flatnonzero(resetting))
 

@@ -1,10 +1,11 @@
 # SAC on randomized tracking (rigid plant). To fit the 30-minute budget on 2 cores (SB3's default
 # SAC runs ≈ 60-70 steps/s here) it uses smaller networks ([64, 64] instead of [256, 256]), a
-# smaller batch (128) and a lower update ratio: 8 envs, one gradient step per vector step = one
-# update per 8 transitions (SB3's default: one per transition).
+# smaller batch (128) and a lower update ratio: 4 envs, one gradient step per vector step = one
+# update per 4 transitions (SB3's default: one per transition). A first run at 1/8 and 150k steps
+# (3.8 min) had not learned to track (rmse_pos_ss 0.6-1.4 m).
 algo: sac
-timesteps: 150000
-n_envs: 8
+timesteps: 300000
+n_envs: 4
 env_kwargs:
   reference: random_spline
   duration: 20.0
@@ -29,8 +30,8 @@ hyperparams:
   batch_size: 128
   tau: 0.005
   gamma: 0.99
-  train_freq: 1                  # every vector step (8 transitions)
-  gradient_steps: 1              # update ratio 1/8
+  train_freq: 1                  # every vector step (4 transitions)
+  gradient_steps: 1              # update ratio 1/4
   ent_coef: auto
   policy_kwargs:
     net_arch: [64, 64]

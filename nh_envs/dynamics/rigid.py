@@ -69,8 +69,14 @@ def body_velocity(om_r: Any, om_l: Any, p: Any) -> tuple[Any, Any]:
 
 
 def shaft_friction(om: Any, p: Any, m: ModuleType = np) -> Any:
-    """τ_f,i = c_v Ω_i + c_c tanh(Ω_i / Ω_s) [N m] (models.md, per-wheel shaft friction)."""
-    return p.viscous_friction * om + p.coulomb_friction * m.tanh(om / p.coulomb_speed)
+    """τ_f,i = c_v Ω_i + c_c tanh(Ω_i / Ω_s) [N m] (models.md, per-wheel shaft friction).
+
+    A scalar coefficient that is exactly zero skips its term (the same value, fewer array ops).
+    """
+    cv, cc = p.viscous_friction, p.coulomb_friction
+    if type(cc) is float and cc == 0.0:
+        return 0.0 if (type(cv) is float and cv == 0.0) else cv * om
+    return cv * om + cc * m.tanh(om / p.coulomb_speed)
 
 
 def saturate(tau: Any, p: Any) -> Any:
