@@ -3,6 +3,8 @@
 algo: ppo
 timesteps: 300000
 n_envs: 8
+# a second run with scale 0.1 (log_std_init -1.0) was worse where it matters (low grip 12 mm vs
+# 6.4 mm) and not better where backstepping is exact (nominal spline 3.9 mm vs 3.6 mm).
 residual: {baseline: backstepping, scale: 0.3}
 env_kwargs:
   reference: random_spline

@@ -46,3 +46,6 @@ eval:
     payload_lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0, mismatch: {mass: 1.5, inertia: 1.5}}
   baselines: [backstepping]
 checkpoint_freq: 100000
+# a run without shaping (300k steps) ended at rmse_pos_ss 0.6-1.4 m: potential-based shaping Φ = −10 ρ
+# (policy-invariant; ρ = ‖p − p_r‖) adds a gradient where the env's Gaussian (σ = 0.1 m) is flat.
+reward_shaping: {distance: 10.0}

@@ -1,7 +1,7 @@
 # TD3 on randomized tracking (rigid plant): smaller networks ([64, 64]) and update ratio 1/4
 # (4 envs, one gradient step per vector step) to fit the CPU budget.
 algo: td3
-timesteps: 200000
+timesteps: 300000
 n_envs: 4
 env_kwargs:
   reference: random_spline
@@ -42,3 +42,9 @@ eval:
     payload_lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0, mismatch: {mass: 1.5, inertia: 1.5}}
   baselines: [backstepping]
 checkpoint_freq: 100000
+# a run without shaping (300k steps) ended at rmse_pos_ss 0.08-0.8 m: potential-based shaping Φ = −10 ρ
+# (policy-invariant; ρ = ‖p − p_r‖) adds a gradient where the env's Gaussian (σ = 0.1 m) is flat.
+reward_shaping: {distance: 10.0}
+# Not shipped: with this shaping (300k steps) TD3 reached 1.3 / 4.2 cm on two eval scenarios, 27 cm
+# on the randomized one, bang-bang (torque_rate 4.5-6 N m, ≈ 30-70x backstepping's);
+# sac_tracking is the shipped off-policy agent.
