@@ -812,9 +812,7 @@ class FlexiblePlant(Plant):
         robot: Any,
         dt: float,
     ) -> tuple[float, ...]:
-        lim = robot.torque_limit
-        tr = min(max(torque[0], -lim), lim)
-        tl = min(max(torque[1], -lim), lim)
+        tr, tl = rigid.saturate_scalar(torque, robot)
         return step_components(
             s,
             tr,

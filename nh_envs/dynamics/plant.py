@@ -131,9 +131,7 @@ class RigidPlant(Plant):
         robot: Any,
         dt: float,
     ) -> tuple[float, ...]:
-        lim = robot.torque_limit
-        tr = min(max(torque[0], -lim), lim)
-        tl = min(max(torque[1], -lim), lim)
+        tr, tl = rigid.saturate_scalar(torque, robot)
         n_sub = self.n_substeps or (8 if robot.coulomb_friction > 0 else 1)
         return rigid.step_components(
             s, tr, tl, disturbance[0], disturbance[1], robot, dt, n_sub, math

@@ -87,6 +87,12 @@ def saturate(tau: Any, p: Any) -> Any:
     return np.clip(tau, -lim, lim)
 
 
+def saturate_scalar(torque: tuple[float, float], p: Any) -> tuple[float, float]:
+    """:func:`saturate` for one robot's ``(τR, τL)`` floats (the single env's fast path)."""
+    lim = p.torque_limit
+    return min(max(torque[0], -lim), lim), min(max(torque[1], -lim), lim)
+
+
 def generalized_force(
     tau_r: Any, tau_l: Any, om_r: Any, om_l: Any, d_v: Any, d_w: Any, p: Any, m: ModuleType = np
 ) -> tuple[Any, Any]:
