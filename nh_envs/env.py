@@ -530,12 +530,6 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             max_error=max_error,
             plant_options=tuple(sorted(plant_options.items())),
         )
-        self._build_kwargs = dict(
-            reference=reference,
-            reference_kwargs=dict(reference_kwargs),
-            target=target,
-            path_speed=path_speed,
-        )
         self.task: Task = _build_task(
             task,
             reference,
