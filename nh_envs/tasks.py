@@ -307,12 +307,10 @@ class PathFollowingTask(Task):
         if m is math:
             p = self.path.project(x, y, mem[0])
             mem[0] = p.s
-            s, d = p.s, p.d
-        else:  # arrays: one projection per row, memory is a (N,) array
-            ps = [self.path.project(xi, yi, si) for xi, yi, si in zip(x, y, mem)]
-            p = _stack_projections(ps)
-            s, d = p.s, p.d
-            mem[:] = s
+        else:  # arrays: one batched Newton projection, memory is a (N,) array
+            p = self.path.project(x, y, np.asarray(mem, dtype=float), np)
+            mem[:] = p.s
+        s, d = p.s, p.d
         alpha = wrap_angle(th - p.theta, m)
         vs, dvs = self.desired_speed(t)
         ref = RefSample(
@@ -344,14 +342,6 @@ class PathFollowingTask(Task):
 
     def finished(self, t: float, mem: Any) -> bool:
         return (not self.path.closed) and float(np.max(mem)) >= self.path.length - 1e-6
-
-
-def _stack_projections(ps: list[Any]) -> Any:
-    """Rows of scalar ``PathProjection`` as one object of arrays."""
-    from types import SimpleNamespace
-
-    keys = ("s", "d", "x", "y", "theta", "kappa", "dkappa_ds")
-    return SimpleNamespace(**{k: np.array([getattr(q, k) for q in ps], dtype=float) for k in keys})
 
 
 TASKS: dict[str, type[Task]] = {

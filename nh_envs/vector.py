@@ -23,6 +23,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .dynamics.rigid import body_velocity
 from .env import Episode, NonholonomicEnv, new_episode, observe_components
 from .tasks import PathFollowingTask, tracking_reward
 
@@ -240,8 +241,6 @@ class NonholonomicVectorEnv(VectorEnv):
         noisy = cfg.noise_wheel > 0 or any(cfg.noise_pose)
         mem_before = self._mem.copy()
         if noisy:
-            from .dynamics.rigid import body_velocity
-
             draws = np.array([r.normal(size=5) for r in self._rngs])
             pose_m = tuple(pose[j] + draws[:, j] * cfg.noise_pose[j] for j in range(3))
             om_r = meas[2] + draws[:, 3] * cfg.noise_wheel
