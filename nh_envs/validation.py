@@ -1,0 +1,211 @@
+"""One validation module for every dataclass, kwarg parser, reset option and gain of nh-envs.
+
+Every checker takes the *name* of the input first, so an error message always says which input
+was wrong, what it must be and what it got::
+
+    >>> positive("dt", 0.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: dt must be > 0, got 0.0
+
+Types are strict: ``bool``, ``str``, ``None`` and complex numbers are not real numbers (a
+numeric string such as ``"0.1"`` is refused, not converted). A wrong *type* raises
+:class:`InvalidTypeError`, which is both a ``TypeError`` and a ``ValueError`` (so callers that
+catch either see it); a wrong *value* raises ``ValueError``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from numbers import Real
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "InvalidTypeError",
+    "is_real",
+    "real",
+    "positive",
+    "nonneg",
+    "integer",
+    "boolean",
+    "reals",
+    "pair",
+    "triple",
+    "choice",
+    "known_keys",
+    "real_fields",
+]
+
+
+class InvalidTypeError(TypeError, ValueError):
+    """An input of the wrong type (a ``TypeError`` and a ``ValueError`` at once)."""
+
+
+def is_real(value: Any) -> bool:
+    """A real number: int, float or a numpy real scalar, but not a bool (nor a string)."""
+    return isinstance(value, (Real, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
+
+
+def _bounds_rule(lo: float | None, hi: float | None, lo_open: bool, hi_open: bool) -> str:
+    parts = []
+    if lo is not None:
+        parts.append(f"{'>' if lo_open else '>='} {lo:g}")
+    if hi is not None:
+        parts.append(f"{'<' if hi_open else '<='} {hi:g}")
+    return " and ".join(parts)
+
+
+def real(
+    name: str,
+    value: Any,
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    finite: bool = True,
+    unit: str = "",
+) -> float:
+    """``value`` as a float: a real number (finite unless ``finite=False``) within the bounds."""
+    u = f" [{unit}]" if unit else ""
+    if not is_real(value):
+        raise InvalidTypeError(f"{name} must be a real number{u}, got {value!r}")
+    v = float(value)
+    if math.isnan(v) or (finite and not math.isfinite(v)):
+        raise ValueError(f"{name} must be a finite number{u}, got {value!r}")
+    if (lo is not None and (v < lo or (lo_open and v == lo))) or (
+        hi is not None and (v > hi or (hi_open and v == hi))
+    ):
+        raise ValueError(
+            f"{name} must be {_bounds_rule(lo, hi, lo_open, hi_open)}{u}, got {value!r}"
+        )
+    return v
+
+
+def positive(name: str, value: Any, *, unit: str = "", hi: float | None = None) -> float:
+    """A finite real number > 0 (and <= ``hi`` if given)."""
+    return real(name, value, lo=0.0, lo_open=True, hi=hi, unit=unit)
+
+
+def nonneg(name: str, value: Any, *, unit: str = "", hi: float | None = None) -> float:
+    """A finite real number >= 0 (and <= ``hi`` if given)."""
+    return real(name, value, lo=0.0, hi=hi, unit=unit)
+
+
+def integer(name: str, value: Any, *, lo: int | None = None, hi: int | None = None) -> int:
+    """An integer (Python or numpy; not a bool, not a float) within ``[lo, hi]``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise InvalidTypeError(f"{name} must be an integer, got {value!r}")
+    v = int(value)
+    if (lo is not None and v < lo) or (hi is not None and v > hi):
+        raise ValueError(f"{name} must be an integer {_bounds_rule(lo, hi, False, False)}, got {v}")
+    return v
+
+
+def boolean(name: str, value: Any) -> bool:
+    """A bool (Python or numpy); strings such as ``"false"`` and numbers are refused."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InvalidTypeError(f"{name} must be a bool (True or False), got {value!r}")
+    return bool(value)
+
+
+def reals(
+    name: str,
+    value: Any,
+    n: int | None = None,
+    *,
+    broadcast: bool = False,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    what: str = "",
+) -> tuple[float, ...]:
+    """A sequence of ``n`` real numbers (any length if ``n`` is None) as a tuple of floats.
+
+    ``broadcast=True`` also accepts one number, repeated ``n`` times. ``what`` names the
+    entries in the message (e.g. ``"(x, y, θ)"``).
+    """
+    label = f"{n} " if n is not None else ""
+    desc = f"{label}finite numbers{(' ' + what) if what else ''}"
+    if broadcast and is_real(value):
+        items: list[Any] = [value] * (n or 1)
+    elif isinstance(value, np.ndarray):
+        items = list(value.reshape(-1)) if value.ndim <= 1 else [value]
+    elif isinstance(value, Sequence) and not isinstance(value, (str, bytes)):
+        items = list(value)
+    else:
+        one = " (or one number)" if broadcast else ""
+        raise InvalidTypeError(f"{name} must be a sequence of {desc}{one}, got {value!r}")
+    if n is not None and len(items) != n:
+        raise ValueError(f"{name} must be {desc}, got {value!r}")
+    out = tuple(real(f"{name}[{i}]", x, lo=lo, hi=hi, lo_open=lo_open) for i, x in enumerate(items))
+    return out
+
+
+def pair(name: str, value: Any, **kw: Any) -> tuple[float, float]:
+    """Two real numbers (see :func:`reals`)."""
+    a, b = reals(name, value, 2, **kw)
+    return a, b
+
+
+def triple(name: str, value: Any, **kw: Any) -> tuple[float, float, float]:
+    """Three real numbers (see :func:`reals`)."""
+    a, b, c = reals(name, value, 3, **kw)
+    return a, b, c
+
+
+def choice(name: str, value: Any, options: Iterable[str]) -> str:
+    """One of ``options`` (strings); anything else names the valid choices."""
+    opts = list(options)
+    if not isinstance(value, str):
+        raise InvalidTypeError(f"{name} must be one of {opts}, got {value!r}")
+    if value not in opts:
+        raise ValueError(f"unknown {name} {value!r}; choose one of {opts}")
+    return value
+
+
+def known_keys(name: str, value: Any, valid: Iterable[str]) -> dict[str, Any]:
+    """A mapping whose keys are all in ``valid`` (unknown keys raise ``TypeError``)."""
+    if not isinstance(value, Mapping):
+        raise InvalidTypeError(f"{name} must be a dict, got {value!r}")
+    keys = list(valid)
+    unknown = sorted(str(k) for k in set(value) - set(keys))
+    if unknown:
+        raise TypeError(f"{name} got unknown key(s) {unknown}; valid: {keys}")
+    return dict(value)
+
+
+def real_fields(
+    obj: Any,
+    *,
+    positive_only: bool = False,
+    nonneg_only: bool = False,
+    skip: Iterable[str] = (),
+    optional: bool = True,
+) -> None:
+    """Check every field of a dataclass instance as a real number, naming ``Class.field``.
+
+    ``positive_only`` / ``nonneg_only`` add the bound; ``None`` is allowed when ``optional``;
+    fields in ``skip`` are left to the caller.
+    """
+    owner = type(obj).__name__
+    skipped = set(skip)
+    for f in dataclasses.fields(obj):
+        if f.name in skipped:
+            continue
+        v = getattr(obj, f.name)
+        if v is None and optional:
+            continue
+        label = f"{owner}.{f.name}"
+        if positive_only:
+            positive(label, v)
+        elif nonneg_only:
+            nonneg(label, v)
+        else:
+            real(label, v)
