@@ -1,419 +1,34 @@
-"""``NonholonomicEnv``: one Gymnasium env for every task and plant of nh-envs."""
+"""``NonholonomicEnv``: one Gymnasium env for every task and plant of nh-envs.
+
+The configuration is parsed by :mod:`nh_envs.config`, each reset draws an episode
+(:mod:`nh_envs.episode`), and each step runs the plant's scalar fast path and then the step
+core (:mod:`nh_envs.step`) that the vector env (:mod:`nh_envs.vector`) shares.
+"""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from .config import EnvConfig, build_config
 from .dynamics import make_plant
-from .dynamics.disturbance import Disturbance, DisturbanceSpec, make_disturbance_spec
 from .dynamics.plant import Plant
-from .dynamics.rigid import body_velocity
-from .params import RobotParams, get_robot
-from .references import (
-    Path,
-    Reference,
-    TargetPose,
-    check_feasible,
-    make_path,
-    make_reference,
-)
-from .tasks import (
-    TASKS,
-    ParkingTask,
-    PathFollowingTask,
-    Task,
-    TaskOut,
-    TrackingTask,
-    tracking_reward,
-    wrap_angle,
-)
+from .episode import Episode, new_episode
+from .measurement import MEASUREMENT_NAMES, MeasurementLayout
+from .params import RobotParams
+from .references import Path, Reference, TargetPose, check_feasible
+from .step import Snapshot, observe, transition
+from .tasks import Task, TrackingTask
+from .validation import boolean, choice
 
-__all__ = [
-    "NonholonomicEnv",
-    "EnvConfig",
-    "Episode",
-    "MEASUREMENT_NAMES",
-    "new_episode",
-    "observe_components",
-    "build_measurement_info",
-]
+__all__ = ["NonholonomicEnv", "EnvConfig", "MEASUREMENT_NAMES"]
 
-#: the fields of the "measurement" observation shared by every task (then the task's extras)
-MEASUREMENT_NAMES: tuple[str, ...] = (
-    "time",
-    "x",
-    "y",
-    "theta",
-    "v",
-    "omega",
-    "wheel_speed_R",
-    "wheel_speed_L",
-    "wheel_angle_R",
-    "wheel_angle_L",
-    "torque_R",
-    "torque_L",
-    "ref_x",
-    "ref_y",
-    "ref_theta",
-    "ref_v",
-    "ref_omega",
-    "ref_dv",
-    "ref_domega",
-    "ref_ddomega",
-    "slip_w",
-    "slip_R",
-    "slip_L",
-)
 _ACTION_NAMES = ("prev_action_R", "prev_action_L")
-_OBS_MODES = ("task", "measurement")
-
-
-def _pair(name: str, value: Any, positive: bool = False) -> tuple[float, float]:
-    arr = np.asarray(value, dtype=float).reshape(-1)
-    if arr.size != 2 or not np.all(np.isfinite(arr)) or (positive and np.any(arr < 0)):
-        rule = "two finite numbers >= 0" if positive else "two finite numbers"
-        raise ValueError(f"{name} must be {rule}, got {value!r}")
-    return float(arr[0]), float(arr[1])
-
-
-def _triple(name: str, value: Any) -> tuple[float, float, float]:
-    arr = np.asarray(value, dtype=float).reshape(-1)
-    if arr.size != 3 or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be three finite numbers (x, y, θ), got {value!r}")
-    return float(arr[0]), float(arr[1]), float(arr[2])
-
-
-_MISMATCH_FIELDS = ("mass", "inertia", "wheel_radius", "half_track", "wheel_inertia", "com_offset")
-
-
-@dataclass(frozen=True, slots=True)
-class EnvConfig:
-    """The validated, flat configuration of a :class:`NonholonomicEnv` (JSON-able kwargs)."""
-
-    task: str = "tracking"
-    plant: str = "rigid"
-    robot: RobotParams = field(default_factory=lambda: get_robot("pioneer_p3dx"))
-    dt: float = 0.02  # control period [s]
-    duration: float = 20.0  # episode length [s] (truncation)
-    n_substeps: int | None = None  # plant substeps per control period (None: plant default)
-    friction: tuple[float, float] | None = None  # true (c_v [N m s], c_c [N m]) per wheel
-    mismatch: tuple[tuple[str, float], ...] = ()  # true = nominal field x factor
-    disturbance: DisturbanceSpec = field(default_factory=DisturbanceSpec)
-    noise_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)  # σ of x, y [m], θ [rad]
-    noise_wheel: float = 0.0  # σ of the wheel speeds [rad/s]
-    observation: str = "task"
-    action_delay: bool = False  # apply the previous action (one-step actuation delay)
-    init_position: float = 0.1  # half-width of the uniform start offset in x, y [m]
-    init_heading: float = 0.1  # half-width of the uniform start offset in θ [rad]
-    initial_pose: tuple[float, float, float] | None = None  # a fixed start (paper experiments)
-    initial_velocity: tuple[float, float] = (0.0, 0.0)  # (v, ω) at the start
-    max_error: float | None = None  # lost-the-reference distance [m] (None: task default)
-    plant_options: tuple[tuple[str, Any], ...] = ()  # e.g. epsilon, grip, obstacles
-
-    def __post_init__(self) -> None:
-        if self.task not in TASKS:
-            raise ValueError(f"unknown task {self.task!r}; choose one of {sorted(TASKS)}")
-        if self.observation not in _OBS_MODES:
-            raise ValueError(f"observation must be one of {_OBS_MODES}, got {self.observation!r}")
-        for name in ("dt", "duration"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a finite number > 0 [s], got {v!r}")
-        if self.duration < self.dt:
-            raise ValueError(f"duration ({self.duration}) must be >= dt ({self.dt})")
-        for name in ("init_position", "init_heading", "noise_wheel"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be finite and >= 0, got {v!r}")
-        if min(self.noise_pose) < 0:
-            raise ValueError(f"noise pose σ must be >= 0, got {self.noise_pose}")
-        for k, f in self.mismatch:
-            if k not in _MISMATCH_FIELDS:
-                raise ValueError(
-                    f"mismatch key {k!r} is not a robot field; valid: {list(_MISMATCH_FIELDS)}"
-                )
-            if not (math.isfinite(f) and f > 0):
-                raise ValueError(f"mismatch factor for {k!r} must be > 0, got {f!r}")
-
-    @property
-    def max_steps(self) -> int:
-        return int(round(self.duration / self.dt))
-
-    def true_robot(self, nominal: RobotParams | None = None) -> RobotParams:
-        """The plant's robot: the nominal one with the mismatch factors and the friction."""
-        r = self.robot if nominal is None else nominal
-        if self.mismatch:
-            r = r.scaled(**dict(self.mismatch))
-        if self.friction is not None:
-            r = r.replace(viscous_friction=self.friction[0], coulomb_friction=self.friction[1])
-        return r
-
-
-def _parse_friction(value: Any) -> tuple[float, float] | None:
-    if value is None:
-        return None
-    if isinstance(value, Mapping):
-        unknown = sorted(set(value) - {"viscous", "coulomb"})
-        if unknown:
-            raise TypeError(f"friction got unknown key(s) {unknown}; valid: viscous, coulomb")
-        return _pair(
-            "friction", (value.get("viscous", 0.0), value.get("coulomb", 0.0)), positive=True
-        )
-    return _pair("friction", value, positive=True)
-
-
-def _parse_noise(value: Any) -> tuple[tuple[float, float, float], float]:
-    if value is None:
-        return (0.0, 0.0, 0.0), 0.0
-    if isinstance(value, (int, float)):
-        return (float(value), float(value), float(value)), float(value)
-    if isinstance(value, Mapping):
-        unknown = sorted(set(value) - {"pose", "wheel_speeds"})
-        if unknown:
-            raise TypeError(f"noise got unknown key(s) {unknown}; valid: pose, wheel_speeds")
-        pose = np.asarray(value.get("pose", 0.0), dtype=float).reshape(-1)
-        if pose.size == 1:
-            pose = np.repeat(pose, 3)
-        if pose.size != 3 or not np.all(np.isfinite(pose)) or np.any(pose < 0):
-            raise ValueError(f"noise['pose'] must be one σ or three σ >= 0, got {value!r}")
-        wheel = float(value.get("wheel_speeds", 0.0))
-        return (float(pose[0]), float(pose[1]), float(pose[2])), wheel
-    raise TypeError(f"noise must be None, a number or a dict, got {value!r}")
-
-
-@dataclass
-class Episode:
-    """What one reset draws: the task, the robots, the disturbance and the start state."""
-
-    task: Task
-    nominal: RobotParams
-    robot: RobotParams  # the plant's true robot
-    disturbance: Disturbance | None
-    pose: tuple[float, float, float]
-    velocity: tuple[float, float]
-
-
-def new_episode(
-    cfg: EnvConfig,
-    task: Task,
-    rng: np.random.Generator,
-    options: Mapping[str, Any] | None,
-    nominal: RobotParams | None = None,
-    draw: Any = None,
-) -> Episode:
-    """Draw one episode from the env's seeded generator (the single and the vector env share it).
-
-    ``options`` may hold ``pose`` (x, y, θ) and ``velocity`` (v, ω): they set the start exactly.
-    Without them the start is ``cfg.initial_pose`` if given, else the reference's start plus a
-    seeded uniform offset (``init_position``, ``init_heading``); parking starts uniformly in a
-    2 m box around the target with any heading.
-
-    ``draw`` (a :class:`~nh_envs.randomization.EpisodeDraw`, from ``randomize=``) scales the true
-    robot, sets its friction, replaces the disturbance and the start-offset widths; the nominal
-    robot stays ``nominal``.
-    """
-    options = dict(options or {})
-    unknown = sorted(set(options) - {"pose", "velocity"})
-    if unknown:
-        raise ValueError(f"reset options got unknown key(s) {unknown}; valid: pose, velocity")
-    nominal = cfg.robot if nominal is None else nominal
-    robot = cfg.true_robot(nominal)
-    init_position, init_heading, dist_spec = cfg.init_position, cfg.init_heading, cfg.disturbance
-    if draw is not None:
-        if draw.factors:
-            robot = robot.scaled(**dict(draw.factors))
-        fr = {
-            k: v
-            for k, v in zip(("viscous_friction", "coulomb_friction"), draw.friction)
-            if v is not None
-        }
-        if fr:
-            robot = robot.replace(**fr)
-        if draw.init_position is not None:
-            init_position = draw.init_position
-        if draw.init_heading is not None:
-            init_heading = draw.init_heading
-        if draw.disturbance is not None:
-            dist_spec = draw.disturbance
-    # draw everything in a fixed order, whether or not options override it (determinism)
-    if isinstance(task, ParkingTask):
-        tx, ty, _ = task.start_pose()
-        while True:
-            ox, oy = rng.uniform(-2.0, 2.0, size=2)
-            if ox * ox + oy * oy >= 0.25:
-                break
-        drawn = (tx + float(ox), ty + float(oy), float(rng.uniform(-math.pi, math.pi)))
-    else:
-        x0, y0, th0 = task.start_pose()
-        off = rng.uniform(-1.0, 1.0, size=3)
-        drawn = (
-            x0 + init_position * float(off[0]),
-            y0 + init_position * float(off[1]),
-            th0 + init_heading * float(off[2]),
-        )
-    dist = dist_spec.draw(rng) if dist_spec.kind != "none" else None
-    if "pose" in options:
-        pose = _triple("options['pose']", options["pose"])
-    elif cfg.initial_pose is not None:
-        pose = cfg.initial_pose
-    else:
-        pose = drawn
-    velocity = (
-        _pair("options['velocity']", options["velocity"])
-        if "velocity" in options
-        else cfg.initial_velocity
-    )
-    return Episode(task, nominal, robot, dist, pose, velocity)
-
-
-def observe_components(
-    task: Task,
-    t: Any,
-    pose: tuple[Any, Any, Any],
-    meas: Sequence[Any],
-    wheel_angles: tuple[Any, Any],
-    torque: tuple[Any, Any],
-    mem: Any,
-    m: Any,
-) -> tuple[TaskOut, list[Any]]:
-    """The task evaluation and the measurement vector (components: floats or arrays).
-
-    ``meas`` is the plant's ``(v, ω, ΩR, ΩL, slip_w, slip_R, slip_L)``, already noisy if the
-    env adds noise; ``pose`` likewise.
-    """
-    x, y, th = pose
-    v, w = meas[0], meas[1]
-    out = task.evaluate(t, x, y, th, v, w, mem, m)
-    ref = out.ref
-    measurement = [
-        t,
-        x,
-        y,
-        wrap_angle(th, m),
-        v,
-        w,
-        meas[2],
-        meas[3],
-        wheel_angles[0],
-        wheel_angles[1],
-        torque[0],
-        torque[1],
-        ref.x,
-        ref.y,
-        wrap_angle(ref.theta, m),
-        ref.v,
-        ref.omega,
-        ref.dv,
-        ref.domega,
-        ref.ddomega,
-        meas[4],
-        meas[5],
-        meas[6],
-        *out.extras,
-    ]
-    return out, measurement
-
-
-def build_measurement_info(values: Sequence[float], extras: tuple[str, ...]) -> dict[str, Any]:
-    """``info["measurement"]`` from one measurement vector (plain floats and tuples)."""
-    v = values
-    info: dict[str, Any] = {
-        "time": v[0],
-        "pose": (v[1], v[2], v[3]),
-        "velocity": (v[4], v[5]),
-        "wheel_speeds": (v[6], v[7]),
-        "wheel_angles": (v[8], v[9]),
-        "torque": (v[10], v[11]),
-        "reference": {
-            "pose": (v[12], v[13], v[14]),
-            "velocity": (v[15], v[16]),
-            "acceleration": (v[17], v[18]),
-            "omega_ddot": v[19],
-        },
-        "slip": (v[20], v[21], v[22]),
-    }
-    for i, name in enumerate(extras):
-        info[name] = v[23 + i]
-    return info
-
-
-_ENV_KWARGS = (
-    "plant",
-    "robot",
-    "reference",
-    "target",
-    "path_speed",
-    "dt",
-    "duration",
-    "n_substeps",
-    "friction",
-    "mismatch",
-    "disturbance",
-    "noise",
-    "observation",
-    "action_delay",
-    "init_position",
-    "init_heading",
-    "initial_pose",
-    "initial_velocity",
-    "max_error",
-    "epsilon",
-    "grip",
-    "obstacles",
-    "arena",
-    "collision_terminates",
-    "randomize",
-    "render_mode",
-)
-
-
-def _build_task(
-    task: str,
-    reference: str | Reference | Path | TargetPose | None,
-    reference_kwargs: dict[str, Any],
-    target: Any,
-    path_speed: Any,
-    duration: float,
-    max_error: float | None,
-) -> Task:
-    kw = {} if max_error is None else {"max_error": max_error}
-    if task == "parking":
-        if reference_kwargs:
-            raise TypeError(
-                f"Parking got unknown kwarg(s) {sorted(reference_kwargs)}; "
-                f"env kwargs are {list(_ENV_KWARGS)}"
-            )
-        if isinstance(reference, TargetPose):
-            tgt = reference
-        else:
-            tgt = TargetPose(*_triple("target", (0.0, 0.0, 0.0) if target is None else target))
-        return ParkingTask(tgt, **kw)
-    if target is not None:
-        raise TypeError("target= is a Parking kwarg; tracking and path following take reference=")
-    name = "lemniscate" if reference is None else reference
-    if task == "path_following":
-        path = _with_kwarg_context(make_path, name, reference_kwargs)
-        return PathFollowingTask(path, 0.5 if path_speed is None else path_speed, duration, **kw)
-    if path_speed is not None:
-        raise TypeError("path_speed= is a PathFollowing kwarg")
-    ref = _with_kwarg_context(make_reference, name, reference_kwargs)
-    return TrackingTask(ref, **kw)
-
-
-def _with_kwarg_context(factory: Any, name: Any, kwargs: dict[str, Any]) -> Any:
-    try:
-        return factory(name, **kwargs)
-    except TypeError as exc:
-        raise TypeError(
-            f"{exc} (kwargs that are not env kwargs {list(_ENV_KWARGS)} go to the reference)"
-        ) from None
 
 
 class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -491,53 +106,35 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         render_mode: str | None = None,
         **reference_kwargs: Any,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                f"got {render_mode!r}"
-            )
+        if render_mode is not None:
+            choice("render_mode", render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
-        plant_options: dict[str, Any] = {}
-        for key, val in (
-            ("epsilon", epsilon),
-            ("grip", grip),
-            ("obstacles", obstacles),
-            ("arena", arena),
-        ):
-            if val is not None:
-                plant_options[key] = val
-        if mismatch is not None and not isinstance(mismatch, Mapping):
-            raise TypeError(f"mismatch must be a dict of factors, got {mismatch!r}")
-        noise_pose, noise_wheel = _parse_noise(noise)
-        self.config = EnvConfig(
-            task=task,
-            plant=plant,
-            robot=get_robot(robot),
-            dt=float(dt),
-            duration=float(duration),
-            n_substeps=n_substeps,
-            friction=_parse_friction(friction),
-            mismatch=tuple(sorted((str(k), float(v)) for k, v in (mismatch or {}).items())),
-            disturbance=make_disturbance_spec(disturbance),
-            noise_pose=noise_pose,
-            noise_wheel=noise_wheel,
-            observation=observation,
-            action_delay=bool(action_delay),
-            init_position=float(init_position),
-            init_heading=float(init_heading),
-            initial_pose=None if initial_pose is None else _triple("initial_pose", initial_pose),
-            initial_velocity=_pair("initial_velocity", initial_velocity),
-            max_error=max_error,
-            plant_options=tuple(sorted(plant_options.items())),
-        )
-        self.task: Task = _build_task(
+        self.config, self.task = build_config(
             task,
-            reference,
-            dict(reference_kwargs),
-            target,
-            path_speed,
-            self.config.duration,
-            max_error,
+            plant=plant,
+            robot=robot,
+            reference=reference,
+            target=target,
+            path_speed=path_speed,
+            dt=dt,
+            duration=duration,
+            n_substeps=n_substeps,
+            friction=friction,
+            mismatch=mismatch,
+            disturbance=disturbance,
+            noise=noise,
+            observation=observation,
+            action_delay=action_delay,
+            init_position=init_position,
+            init_heading=init_heading,
+            initial_pose=initial_pose,
+            initial_velocity=initial_velocity,
+            max_error=max_error,
+            epsilon=epsilon,
+            grip=grip,
+            obstacles=obstacles,
+            arena=arena,
+            reference_kwargs=reference_kwargs,
         )
         self._plant_key: tuple[str, tuple[tuple[str, Any], ...]] = (
             self.config.plant,
@@ -545,7 +142,9 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         )
         self.plant: Plant = self._make_plant()
         self.collision_terminates = (
-            task == "parking" if collision_terminates is None else bool(collision_terminates)
+            task == "parking"
+            if collision_terminates is None
+            else boolean("collision_terminates", collision_terminates)
         )
         self.randomizer: Any = None  # a nh_envs.randomization.Randomizer when randomize= is set
         self.randomize: dict[str, Any] | None = None
@@ -557,19 +156,19 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             self.randomize = self.randomizer.to_dict()
         self.nominal_robot: RobotParams = self.config.robot
         self.true_robot: RobotParams = self.config.true_robot()
-        if isinstance(self.task, TrackingTask):  # an infeasible request warns (models.md)
+        if isinstance(self.task, TrackingTask):  # an infeasible request warns (docs/models.md)
             check_feasible(self.task.reference, self.true_robot, duration=self.config.duration)
 
+        #: the "measurement" vector's layout (``info["measurement"]`` is built from it)
+        self.measurement_layout = MeasurementLayout(self.task.measurement_extras)
+        #: the fields of ``info["measurement_vector"]`` (the "measurement" observation)
+        self.measurement_names: tuple[str, ...] = self.measurement_layout.names
         names = self._observation_names(self.task)
         self.observation_names: tuple[str, ...] = names
-        #: the fields of ``info["measurement_vector"]`` (the "measurement" observation)
-        self.measurement_names: tuple[str, ...] = (
-            *MEASUREMENT_NAMES,
-            *self.task.measurement_extras,
-        )
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(len(names),), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._episode: Episode | None = None
+        self._info: dict[str, Any] | None = None
         self._renderer: Any = None
         self.trail: list[tuple[float, float]] = []
 
@@ -588,7 +187,7 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
     def _observation_names(self, task: Task) -> tuple[str, ...]:
         if self.config.observation == "task":
             return (*task.observation_names, *_ACTION_NAMES)
-        return (*MEASUREMENT_NAMES, *task.measurement_extras)
+        return self.measurement_layout.names
 
     @property
     def observation_mode(self) -> str:
@@ -603,9 +202,6 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
         self.plant = self._make_plant()
-        restore = getattr(self.plant, "restore", None)
-        if restore is not None and self._episode is not None:
-            restore(np.array([self._s]), self.true_robot)
 
     # -- Gymnasium API ------------------------------------------------------------
     def reset(
@@ -615,20 +211,13 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         rng = self.np_random
         task, draw = self.task, None
         if self.randomizer is not None:
-            draw = self.randomizer.sample(rng, self)
+            draw = self.randomizer.sample(rng, self.task)
             task = self.task = draw.task
-            cfg = self.config
-            if draw.plant is None or draw.plant == cfg.plant:  # the env's options, then the draw's
-                key = (
-                    cfg.plant,
-                    tuple(sorted({**dict(cfg.plant_options), **dict(draw.plant_options)}.items())),
-                )
-            else:
-                key = (draw.plant, tuple(sorted(draw.plant_options)))
+            key = draw.plant_key(self.config)
             if key != self._plant_key:  # rebuild only on a change (plants are cheap to build)
                 self._plant_key = key
                 self.plant = self._make_plant()
-        ep = new_episode(self.config, task, rng, options, None, draw)
+        ep = new_episode(self.config, task, rng, options, draw)
         self._episode = ep
         self.nominal_robot, self.true_robot = ep.nominal, ep.robot
         self._dist = ep.disturbance
@@ -644,7 +233,11 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         self._prev_action = (0.0, 0.0)
         self._torque = (0.0, 0.0)
         self.trail = [(ep.pose[0], ep.pose[1])]
-        obs, info = self._observe()
+        collision = self._collision()
+        cols, mvec, errors = observe(
+            self.task, self.config, self.true_robot, self._snapshot(), self._prev_action, math
+        )
+        obs, info = self._finish(cols, mvec, errors, collision)
         self._last_obs = obs
         if self.render_mode == "human":
             self.render()
@@ -666,15 +259,16 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._episode is None:
             raise RuntimeError("call reset() before step()")
-        a_r, a_l = self._check_action(action)
-        robot = self.true_robot
-        act = self._prev_action if self.config.action_delay and self._k > 0 else (a_r, a_l)
-        if self.config.action_delay and self._k == 0:
-            act = (0.0, 0.0)
+        a = self._check_action(action)
+        cfg, robot = self.config, self.true_robot
+        if cfg.action_delay:
+            act = self._prev_action if self._k > 0 else (0.0, 0.0)
+        else:
+            act = a
         lim = robot.torque_limit
         torque = (act[0] * lim, act[1] * lim)
         d = self._dist(self._t) if self._dist is not None else (0.0, 0.0)
-        s_new = self.plant.step_scalar(self._s, torque, d, robot, self.config.dt)
+        s_new = self.plant.step_scalar(self._s, torque, d, robot, cfg.dt)
         self._k += 1
         if not all(map(math.isfinite, s_new)):
             info = {
@@ -682,75 +276,68 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
                 "position_error": math.nan,
                 "heading_error": math.nan,
             }
-            self._prev_action = (a_r, a_l)
+            self._prev_action = a
             return self._last_obs.copy(), 0.0, True, False, info
         self._s = s_new
-        self._t = self._k * self.config.dt
+        self._t = self._k * cfg.dt
         self._torque = torque
         pa = self._prev_action
-        self._prev_action = (a_r, a_l)
-        obs, info = self._observe()
-        w = self.task.weights
-        rho, e_h, dv = self._true_errors
-        reward = float(tracking_reward(rho, e_h, a_r, a_l, pa[0], pa[1], w, math, dv))
-        terminated = bool(self._true_errors[0] > self.task.max_error)
-        if info.get("collision") and self.collision_terminates:
-            terminated = True
-        truncated = (self._k >= self.config.max_steps) or self.task.finished(self._t, self._mem)
+        self._prev_action = a
+        collision = self._collision()
+        cols, reward, terminated, truncated, mvec, errors = transition(
+            self.task,
+            cfg,
+            robot,
+            self._snapshot(),
+            self._k,
+            a,
+            pa,
+            a,
+            collision,
+            self.collision_terminates,
+            math,
+        )
+        obs, info = self._finish(cols, mvec, errors, collision)
         self._last_obs = obs
         if self.render_mode is not None:
             self.trail.append((self._s[0], self._s[1]))
             if self.render_mode == "human":
                 self.render()
-        return obs, reward, terminated, bool(truncated), info
+        return obs, reward, terminated, truncated, info
 
-    def _observe(self) -> tuple[np.ndarray, dict[str, Any]]:
-        s, robot, cfg = self._s, self.true_robot, self.config
-        meas = self.plant.observe_scalar(s, robot)
-        pose = (s[0], s[1], s[2])
-        noisy = cfg.noise_wheel > 0 or any(cfg.noise_pose)
-        if noisy:
-            z = self.np_random.normal(size=5)  # (x, y, θ, ΩR, ΩL), the vector env's order
-            sp = cfg.noise_pose
-            pose_m = (
-                s[0] + float(z[0]) * sp[0],
-                s[1] + float(z[1]) * sp[1],
-                s[2] + float(z[2]) * sp[2],
-            )
-            om_r = meas[2] + float(z[3]) * cfg.noise_wheel
-            om_l = meas[3] + float(z[4]) * cfg.noise_wheel
-            v_m, w_m = body_velocity(om_r, om_l, robot)
-            meas_m = (v_m, w_m, om_r, om_l, *meas[4:])
-        else:
-            pose_m, meas_m = pose, meas
-        out, mvec = observe_components(
-            self.task, self._t, pose_m, meas_m, (s[3], s[4]), self._torque, self._mem, math
+    def _collision(self) -> bool | None:
+        collision = getattr(self.plant, "last_collision", None)
+        return None if collision is None else bool(collision[0])
+
+    def _snapshot(self) -> Snapshot:
+        """The current true state as the step core's components (with the noise draws)."""
+        s, cfg = self._s, self.config
+        return Snapshot(
+            self._t,
+            (s[0], s[1], s[2]),
+            self.plant.observe_scalar(s, self.true_robot),
+            (s[3], s[4]),
+            self._torque,
+            self._mem,
+            self.np_random.normal(size=5).tolist() if cfg.noisy else None,
         )
-        if noisy:  # metrics and reward read the true state
-            true_out = self.task.evaluate(self._t, *pose, meas[0], meas[1], list(self._mem), math)
-            self._true_errors = (
-                float(true_out.reward_rho),
-                float(true_out.head_err),
-                float(true_out.dv),
-            )
-        else:
-            self._true_errors = (float(out.reward_rho), float(out.head_err), float(out.dv))
-        self._last_out = out
+
+    def _finish(
+        self, cols: list[Any], mvec: list[Any], errors: Any, collision: bool | None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """The observation array and the info dict from the step core's output."""
         mobs = np.array(mvec, dtype=np.float32)
-        if cfg.observation == "task":
-            obs = np.array([*out.obs, *self._prev_action], dtype=np.float32)
-        else:
-            obs = mobs
+        obs = np.array(cols, dtype=np.float32) if self.config.observation == "task" else mobs
         info: dict[str, Any] = {
-            "measurement": build_measurement_info(mvec, self.task.measurement_extras),
+            "measurement": self.measurement_layout.info(mvec),
             "measurement_vector": mobs,
-            "position_error": self._true_errors[0],
-            "heading_error": self._true_errors[1],
+            "position_error": float(errors[0]),
+            "heading_error": float(errors[1]),
             "numerical_failure": False,
         }
-        collision = getattr(self.plant, "last_collision", None)
         if collision is not None:
-            info["collision"] = bool(collision[0])
+            info["collision"] = collision
+        self._info = info
         return obs, info
 
     # -- conveniences -----------------------------------------------------------------
@@ -758,6 +345,11 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
     def state(self) -> tuple[float, ...]:
         """The plant's true state tuple (read-only view for renderers and tests)."""
         return self._s
+
+    @property
+    def last_info(self) -> dict[str, Any] | None:
+        """The ``info`` of the last reset or step that observed a state (renderers read it)."""
+        return self._info
 
     @property
     def time(self) -> float:

@@ -1,20 +1,22 @@
 """Robot parameters (``RobotParams``) and the paper presets.
 
-Units are SI. Conventions (``shared/spec/models.md``): the pose ``(x, y, θ)`` is the axle
+Units are SI. Conventions (docs/models.md, "Conventions"): the pose ``(x, y, θ)`` is the axle
 midpoint P0, the right wheel sits at body ``(0, −b)``, the left at ``(0, +b)``, and the centre
 of mass is ``a`` ahead of P0.
 
 Sources of the presets
 ----------------------
 * ``fierro_lewis``: R. Fierro and F. L. Lewis, "Control of a nonholonomic mobile robot:
-  backstepping kinematics into dynamics", J. Robotic Systems 14(3), 1997, §5.1 (seed 001):
+  backstepping kinematics into dynamics", J. Robotic Systems 14(3), 1997, §5.1:
   m = 10 kg, I = 5 kg m² about P0, r = 0.05 m, R = b = 0.5 m.
 * ``dong_xu``: W. Dong and W. L. Xu, "Adaptive tracking control of uncertain nonholonomic
-  dynamic system", IEEE TAC 46(3), 2001, §IV (seed 000): m = 1, I = 1, R = 0.25, L = 0.5.
-* ``pioneer_p3dx``: seed 003 §4.1: m = 17 kg, I_c = 0.537 kg m², I_w = 0.0023 kg m²,
-  l = 0.2 m, b = 0.24 m, r = 0.095 m.
-* ``pioneer_p3at``: seed 002 (Lang et al., EKF calibration of a Pioneer 3-AT; its appendix with
-  the numbers is lost in the extraction). Mass, wheel and track from the maker's published
+  dynamic system", IEEE TAC 46(3), 2001, §IV: m = 1, I = 1, R = 0.25, L = 0.5.
+* ``pioneer_p3dx``: LAJD (2021), "Trajectory tracking control of wheeled autonomous
+  vehicles with slipping", Latin American Journal of Development 3(6), §4.1: m = 17 kg,
+  I_c = 0.537 kg m², I_w = 0.0023 kg m², l = 0.2 m, b = 0.24 m, r = 0.095 m.
+* ``pioneer_p3at``: X. Lang, "A trajectory tracking controller design for a nonholonomic
+  mobile robot", ECE517 course report, 2013 (EKF calibration of a Pioneer 3-AT; the report does
+  not list the robot's numbers). Mass, wheel and track from the maker's published
   P3-AT figures (Adept MobileRobots P3-AT data sheet: 12 kg, 21.5 cm wheels, ≈ 40 cm track);
   the inertias are *chosen* (see the preset).
 """
@@ -22,11 +24,12 @@ Sources of the presets
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from .validation import real, real_fields
 
 __all__ = ["RobotParams", "PRESETS", "get_robot", "stack_params", "BatchedRobotParams"]
 
@@ -45,13 +48,6 @@ def _inertia_eff(p: Any) -> Any:
     )
 
 
-def _finite(name: str, value: float) -> None:
-    if not isinstance(value, (int, float, np.floating, np.integer)) or isinstance(value, bool):
-        raise ValueError(f"RobotParams.{name} must be a real number, got {value!r}")
-    if not math.isfinite(float(value)):
-        raise ValueError(f"RobotParams.{name} must be finite, got {value!r}")
-
-
 @dataclass(frozen=True, slots=True)
 class RobotParams:
     """Physical parameters of a differential-drive robot driven by wheel torques.
@@ -65,20 +61,18 @@ class RobotParams:
     half_track: float  # b, wheel to the axis of symmetry [m]
     torque_limit: float  # per-wheel saturation |tau_i| <= torque_limit [N m]
     wheel_inertia: float = 0.0  # I_w, spin inertia of one wheel (0 allowed) [kg m^2]
-    com_offset: float = 0.0  # a, centre of mass ahead of P0 (001's d) [m]
+    com_offset: float = 0.0  # a, centre of mass ahead of P0 (Fierro & Lewis's d) [m]
     viscous_friction: float = 0.0  # c_v, per-wheel viscous shaft friction [N m s]
     coulomb_friction: float = 0.0  # c_c, per-wheel Coulomb shaft friction [N m]
     coulomb_speed: float = 0.1  # Omega_s, tanh smoothing speed of the Coulomb term [rad/s]
-    lookahead: float = 0.0  # l, output point ahead of P0 used by 003's controller [m]
+    lookahead: float = 0.0  # l, output point ahead of P0 used by LAJD (2021)'s controller [m]
     name: str = field(default="custom", compare=False)  # preset name, for display only
     # derived, computed once in __post_init__ (read by the hot scalar path)
     mass_eff: float = field(init=False, repr=False, compare=False)  # M̄₁₁ [kg]
     inertia_eff: float = field(init=False, repr=False, compare=False)  # M̄₂₂ [kg m^2]
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            if f.init and f.name != "name":
-                _finite(f.name, getattr(self, f.name))
+        real_fields(self, skip=("name", "mass_eff", "inertia_eff"), optional=False)
         rules = (
             ("mass", self.mass > 0, "must be > 0"),
             ("inertia", self.inertia > 0, "must be > 0 (yaw inertia about the centre of mass)"),
@@ -94,7 +88,7 @@ class RobotParams:
         for name, ok, rule in rules:
             if not ok:
                 raise ValueError(f"RobotParams.{name} {rule}, got {getattr(self, name)!r}")
-        # derived quantities (models.md, rigid model; 001 eq. 11 at P0 with wheel inertia):
+        # derived quantities (docs/models.md, "Rigid model"; Fierro & Lewis (1997), eq. (11) at P0 with wheel inertia):
         # M̄ = diag(m + 2 I_w / r², I_G + m a² + 2 b² I_w / r²)
         object.__setattr__(self, "mass_eff", _mass_eff(self))
         object.__setattr__(self, "inertia_eff", _inertia_eff(self))
@@ -110,7 +104,7 @@ class RobotParams:
     def scaled(self, **factors: float) -> RobotParams:
         """A copy with fields multiplied by factors, e.g. ``scaled(mass=1.5, inertia=1.5)``."""
         for k, v in factors.items():
-            _finite(k, v)
+            real(f"factor {k}", v)
         return self.replace(**{k: getattr(self, k) * float(v) for k, v in factors.items()})
 
 
@@ -121,12 +115,12 @@ PRESETS: dict[str, RobotParams] = {
     "fierro_lewis": RobotParams(
         name="fierro_lewis",
         mass=10.0,
-        # 001 §5.1 gives I = 5 kg m^2 about P0; I_G = 5 - m a^2 with the chosen a below.
+        # Fierro & Lewis (1997) §5.1 gives I = 5 kg m^2 about P0; I_G = 5 - m a^2 with the chosen a below.
         inertia=5.0 - 10.0 * 0.1**2,
         wheel_radius=0.05,
         half_track=0.5,
         wheel_inertia=0.0,
-        # chosen: 001 has a centre-of-mass offset d but gives no value; 0.1 m exercises the
+        # chosen: Fierro & Lewis (1997) have a centre-of-mass offset d but gives no value; 0.1 m exercises the
         # gyroscopic terms C(nu) without dominating them.
         com_offset=0.1,
         torque_limit=150.0,  # chosen, see above
@@ -151,7 +145,7 @@ PRESETS: dict[str, RobotParams] = {
         com_offset=0.0,
         lookahead=0.2,
         # chosen: a realistic wheel torque for the P3-DX's 12 V gearmotors (38.3:1 gearhead),
-        # of the order of a few N m at the wheel; 003 does not give one.
+        # of the order of a few N m at the wheel; LAJD (2021) does not give one.
         torque_limit=3.0,
     ),
     "pioneer_p3at": RobotParams(

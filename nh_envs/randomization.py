@@ -56,11 +56,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .dynamics.disturbance import DisturbanceSpec
+from .params import RobotParams
 from .references import REFERENCES, FigureEight, Lemniscate, make_reference
+from .tasks import Task, TrackingTask
+from .validation import InvalidTypeError, integer, known_keys, pair
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .env import EnvConfig
-    from .tasks import Task
+    from .config import EnvConfig
 
 __all__ = ["Randomization", "Randomizer", "EpisodeDraw", "HELD_OUT_SPLINE_SEEDS", "FAMILIES"]
 
@@ -73,18 +75,14 @@ Range = tuple[float, float]
 
 
 def _range(key: str, value: Any, *, positive: bool = False, nonneg: bool = False) -> Range:
-    arr = np.asarray(value, dtype=float).reshape(-1)
-    if arr.size == 1:
-        arr = np.repeat(arr, 2)
-    if arr.size != 2 or not np.all(np.isfinite(arr)):
-        raise ValueError(f"randomize[{key!r}] must be [lo, hi] (two finite numbers), got {value!r}")
-    lo, hi = float(arr[0]), float(arr[1])
+    name = f"randomize[{key!r}]"
+    lo, hi = pair(name, value, broadcast=True, what="[lo, hi]")
     if lo > hi:
-        raise ValueError(f"randomize[{key!r}] must have lo <= hi, got {value!r}")
+        raise ValueError(f"{name} must have lo <= hi, got {value!r}")
     if positive and lo <= 0:
-        raise ValueError(f"randomize[{key!r}] must be > 0, got {value!r}")
+        raise ValueError(f"{name} must be > 0, got {value!r}")
     if nonneg and lo < 0:
-        raise ValueError(f"randomize[{key!r}] must be >= 0, got {value!r}")
+        raise ValueError(f"{name} must be >= 0, got {value!r}")
     return lo, hi
 
 
@@ -155,20 +153,19 @@ class Randomization:
             if g[1] > 1.0:
                 raise ValueError(f"randomize['grip'] must lie in (0, 1], got {self.grip!r}")
             s(self, "grip", g)
-        amp = np.asarray(self.disturbance_amplitude, dtype=float).reshape(-1)
-        if amp.size != 2 or not np.all(np.isfinite(amp)) or np.any(amp < 0):
-            raise ValueError(
-                "randomize['disturbance_amplitude'] must be (d_v [N], d_ω [N m]) >= 0, "
-                f"got {self.disturbance_amplitude!r}"
-            )
-        s(self, "disturbance_amplitude", (float(amp[0]), float(amp[1])))
-        seeds = np.asarray(self.spline_seed).reshape(-1)
-        if seeds.size != 2 or not (0 <= int(seeds[0]) < int(seeds[1]) <= 2**63 - 1):
-            raise ValueError(
-                f"randomize['spline_seed'] must be [lo, hi) integers, 0 <= lo < hi, "
-                f"got {self.spline_seed!r}"
-            )
-        s(self, "spline_seed", (int(seeds[0]), int(seeds[1])))
+        amp = pair(
+            "randomize['disturbance_amplitude']",
+            self.disturbance_amplitude,
+            lo=0.0,
+            what="(d_v [N], d_ω [N m])",
+        )
+        s(self, "disturbance_amplitude", amp)
+        seeds = self.spline_seed
+        if not (isinstance(seeds, (list, tuple)) and len(seeds) == 2):
+            raise ValueError(f"randomize['spline_seed'] must be [lo, hi) integers, got {seeds!r}")
+        lo_seed = integer("randomize['spline_seed'][0]", seeds[0], lo=0)
+        hi_seed = integer("randomize['spline_seed'][1]", seeds[1], lo=lo_seed + 1, hi=2**63 - 1)
+        s(self, "spline_seed", (lo_seed, hi_seed))
         if self.plant is not None:
             plants = (self.plant,) if isinstance(self.plant, str) else tuple(self.plant)
             from .dynamics import PLANTS
@@ -186,12 +183,8 @@ class Randomization:
         if isinstance(value, Randomization):
             return value
         if not isinstance(value, Mapping):
-            raise TypeError(f"randomize must be a dict of ranges, got {value!r}")
-        valid = [f.name for f in fields(cls)]
-        unknown = sorted(set(value) - set(valid))
-        if unknown:
-            raise TypeError(f"randomize got unknown key(s) {unknown}; valid: {valid}")
-        return cls(**dict(value))
+            raise InvalidTypeError(f"randomize must be a dict of ranges, got {value!r}")
+        return cls(**known_keys("randomize", value, [f.name for f in fields(cls)]))
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON form (only the keys that are set, ranges as lists)."""
@@ -206,7 +199,7 @@ class Randomization:
 
 @dataclass(frozen=True)
 class EpisodeDraw:
-    """One draw: what :func:`nh_envs.env.new_episode` applies on top of the env's config."""
+    """One draw: what :func:`nh_envs.episode.new_episode` applies on top of the env's config."""
 
     task: Task  # the episode's task (a new reference when ``reference`` is randomized)
     factors: tuple[tuple[str, float], ...] = ()  # true robot = nominal × these (after mismatch)
@@ -216,6 +209,25 @@ class EpisodeDraw:
     disturbance: DisturbanceSpec | None = None  # None: the env's disturbance
     init_position: float | None = None  # start-offset half-width [m] (None: the env's)
     init_heading: float | None = None  # start-offset half-width [rad] (None: the env's)
+
+    def true_robot(self, robot: RobotParams) -> RobotParams:
+        """The episode's true robot: ``robot`` (the env's) scaled and with the drawn friction."""
+        if self.factors:
+            robot = robot.scaled(**dict(self.factors))
+        fr = {
+            k: v
+            for k, v in zip(("viscous_friction", "coulomb_friction"), self.friction)
+            if v is not None
+        }
+        return robot.replace(**fr) if fr else robot
+
+    def plant_key(self, config: EnvConfig) -> tuple[str, tuple[tuple[str, Any], ...]]:
+        """``(plant name, options)`` of the episode: the env's options, then the draw's (a
+        drawn plant other than the env's takes the draw's options alone)."""
+        if self.plant is None or self.plant == config.plant:
+            merged = {**dict(config.plant_options), **dict(self.plant_options)}
+            return config.plant, tuple(sorted(merged.items()))
+        return self.plant, tuple(sorted(self.plant_options))
 
 
 @functools.lru_cache(maxsize=8)
@@ -254,16 +266,16 @@ class Randomizer:
         return self.ranges.to_dict()
 
     # -- drawing ----------------------------------------------------------------------
-    def sample(self, rng: np.random.Generator, env: Any) -> EpisodeDraw:
-        """One episode's draw, every number from ``rng`` in the fixed order of the docstring."""
+    def sample(self, rng: np.random.Generator, task: Task) -> EpisodeDraw:
+        """One episode's draw, every number from ``rng`` in the fixed order of the docstring
+        (``task``: the env's current task; a drawn reference replaces it)."""
         r = self.ranges
 
         def u(rg: Range | None) -> float | None:
             return None if rg is None else float(rng.uniform(rg[0], rg[1]))
 
-        task = env.task
         if r.reference is not None:
-            task = self._draw_task(rng, env)
+            task = self._draw_task(rng, task.max_error)
         init_position = u(r.init_position)
         init_heading = u(r.init_heading)
         factors: dict[str, float] = {}
@@ -304,9 +316,7 @@ class Randomizer:
             init_heading=init_heading,
         )
 
-    def _draw_task(self, rng: np.random.Generator, env: Any) -> Task:
-        from .tasks import TrackingTask
-
+    def _draw_task(self, rng: np.random.Generator, max_error: float) -> Task:
         r = self.ranges
         assert r.reference is not None
         family = r.reference[int(rng.integers(len(r.reference)))]
@@ -342,11 +352,4 @@ class Randomizer:
             kw["speed"] = speed
         assert family in REFERENCES
         ref = make_reference(family, **kw)
-        return TrackingTask(ref, max_error=env.task.max_error)
-
-
-def describe(value: Mapping[str, Any] | Randomization | None) -> dict[str, Any] | None:
-    """The JSON form of a ``randomize=`` value (for cards and logs); ``None`` stays ``None``."""
-    if value is None:
-        return None
-    return Randomization.from_kwarg(value).to_dict()
+        return TrackingTask(ref, max_error=max_error)

@@ -210,12 +210,13 @@ class Renderer:
             )
         if len(env.trail) > 1:
             pg.draw.lines(surf, _TRAIL, False, self._pxs(env.trail), 2)
-        out = getattr(env, "_last_out", None)
-        if out is not None and not hasattr(task, "target"):
-            pg.draw.circle(surf, _REF_POINT, self._px(float(out.ref.x), float(out.ref.y)), 6)
+        info = env.last_info
+        if info is not None and not hasattr(task, "target"):
+            rx, ry, _ = info["measurement"]["reference"]["pose"]
+            pg.draw.circle(surf, _REF_POINT, self._px(float(rx), float(ry)), 6)
         self._robot(x, y, th)
         slip = self._slip(x, y, th)
-        err = getattr(env, "_true_errors", (math.nan,))[0]
+        err = math.nan if info is None else info["position_error"]
         lines = [f"t = {env.time:6.2f} s   error = {err:.3f} m"]
         if slip is not None:
             lines.append(f"lateral slip = {slip:+.4f} m/s")

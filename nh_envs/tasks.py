@@ -6,13 +6,13 @@ env's fast path, ``(N,)`` arrays with ``m = numpy`` for the vector env), so the 
 the same formulas.
 
 Error coordinates
-    Tracking (Kanayama; 001 eq. 19, 002)::
+    Tracking (Kanayama; Fierro & Lewis (1997), eq. (19); Lang (2013))::
 
         e1 =  cos θ (xr − x) + sin θ (yr − y)
         e2 = −sin θ (xr − x) + cos θ (yr − y)
         e3 =  θr − θ  (wrapped to (−π, π])
 
-    Path following (Serret–Frenet, 003 §2.1): arclength ``s`` of the closest path point, signed
+    Path following (Serret–Frenet, LAJD (2021), §2.1): arclength ``s`` of the closest path point, signed
     lateral distance ``d`` (positive to the left of the path direction) and relative heading
     ``α = θ − θ_path(s)``.
 
@@ -85,7 +85,8 @@ def rotate_to_body(dx: Any, dy: Any, c: Any, s: Any) -> tuple[Any, Any]:
 def tracking_errors(
     x: Any, y: Any, th: Any, xr: Any, yr: Any, thr: Any, m: ModuleType = np
 ) -> tuple[Any, Any, Any]:
-    """Kanayama's robot-frame error ``(e1, e2, e3)`` (001 eq. 19; controllers.md §1)."""
+    """Kanayama's robot-frame error ``(e1, e2, e3)`` (Fierro & Lewis (1997), eq. (19);
+    docs/controllers.md, "1. Kanayama kinematic tracking law")."""
     e1, e2 = to_body_frame(xr - x, yr - y, th, m)
     return e1, e2, wrap_angle(thr - th, m)
 
@@ -174,11 +175,12 @@ class Task:
     ) -> TaskOut:
         raise NotImplementedError
 
-    def lost(self, out: TaskOut) -> Any:
-        """Termination: the robot lost the reference (distance above ``max_error``)."""
-        return out.pos_err > self.max_error
+    def lost(self, rho: Any) -> Any:
+        """Termination: the robot lost the reference (the reward's distance ``ρ`` [m] above
+        ``max_error``; a float or an ``(N,)`` array)."""
+        return rho > self.max_error
 
-    def finished(self, t: float, mem: Any) -> bool:
+    def finished(self, mem: Any, m: ModuleType) -> Any:
         """Truncation beside the time limit (path following: the end of an open path)."""
         return False
 
@@ -227,7 +229,7 @@ class TrackingTask(Task):
 
 
 class ParkingTask(Task):
-    """Point stabilisation to a target pose (001 §4.2)."""
+    """Point stabilisation to a target pose (Fierro & Lewis (1997), §4.2)."""
 
     name = "parking"
     observation_names = ("target_x", "target_y", "sin_e3", "cos_e3", "v", "omega")
@@ -250,10 +252,10 @@ class ParkingTask(Task):
 
 
 class PathFollowingTask(Task):
-    """Follow a geometric path at a desired speed profile ``v*(t)`` (003 §2.1).
+    """Follow a geometric path at a desired speed profile ``v*(t)`` (LAJD (2021), §2.1).
 
     ``speed`` is a constant [m/s] or a pair ``(v0, v1)`` ramped linearly over ``duration``
-    (003 §4's rising speed). The published reference is the closest path point, with
+    (LAJD (2021), §4's rising speed). The published reference is the closest path point, with
     ``v_r = v*``, ``ω_r = κ v*``, ``v̇_r = dv*/dt``, ``ω̇_r = κ' v*² + κ v̇*``, ``ω̈_r = 0`` (the
     path controller does not use it).
     """
@@ -340,8 +342,11 @@ class PathFollowingTask(Task):
             v - vs,
         )
 
-    def finished(self, t: float, mem: Any) -> bool:
-        return (not self.path.closed) and float(np.max(mem)) >= self.path.length - 1e-6
+    def finished(self, mem: Any, m: ModuleType) -> Any:
+        if self.path.closed:
+            return False
+        end = self.path.length - 1e-6
+        return mem[0] >= end if m is math else np.asarray(mem) >= end
 
 
 TASKS: dict[str, type[Task]] = {

@@ -23,9 +23,9 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .dynamics.rigid import body_velocity
-from .env import Episode, NonholonomicEnv, new_episode, observe_components
-from .tasks import PathFollowingTask, tracking_reward
+from .env import NonholonomicEnv
+from .episode import Episode, new_episode
+from .step import Snapshot, observe, transition
 
 __all__ = ["NonholonomicVectorEnv"]
 
@@ -116,7 +116,15 @@ class NonholonomicVectorEnv(VectorEnv):
         self._episodes: list[Episode] = [None] * n  # type: ignore[list-item]
         self._last_obs = np.zeros((n, self._obs_dim), dtype=np.float32)
         self._reset_rows(np.arange(n), options)
-        obs, info = self._observe(np.ones(n, dtype=bool))
+        cols, mvec, errors = observe(
+            self.task,
+            self.config,
+            self._template.true_robot,
+            self._snapshot(),
+            (self._prev_action[:, 0], self._prev_action[:, 1]),
+            np,
+        )
+        obs, info = self._finish(cols, mvec, errors)
         self._last_obs = obs
         return obs.copy(), info
 
@@ -204,94 +212,63 @@ class NonholonomicVectorEnv(VectorEnv):
         if resetting.any():
             self._reset_rows(np.flatnonzero(resetting))
 
-        obs, info = self._observe(~failed)
-        rho, e_h, dv = self._true_errors
-        rewards = tracking_reward(
-            rho, e_h, a[:, 0], a[:, 1], pa[:, 0], pa[:, 1], self.task.weights, np, dv
+        cols, rewards, lost, truncated, mvec, errors = transition(
+            self.task,
+            cfg,
+            robot,
+            self._snapshot(),
+            self._k,
+            (a[:, 0], a[:, 1]),
+            (pa[:, 0], pa[:, 1]),
+            (self._prev_action[:, 0], self._prev_action[:, 1]),
+            self._collision,
+            self._template.collision_terminates,
+            np,
         )
+        obs, info = self._finish(cols, mvec, errors)
         rewards = np.where(ok, rewards, 0.0)
-        terminated = ok & (rho > self.task.max_error)
-        if self._collision is not None and self._template.collision_terminates:
-            terminated |= ok & self._collision
-        terminated |= failed
-        done = self._k >= cfg.max_steps
-        if isinstance(self.task, PathFollowingTask) and not self.task.path.closed:
-            done |= self._mem >= self.task.path.length - 1e-6  # Task.finished, batched
-        truncated = active & ~terminated & done
+        terminated = (ok & lost) | failed
+        truncated = active & ~terminated & truncated
         obs[failed] = self._last_obs[failed]
         info["numerical_failure"] = failed
         self._last_obs = obs
         self._autoreset = terminated | truncated
         return obs.copy(), rewards.astype(np.float64), terminated, truncated, info
 
-    def _observe(self, update: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
-        cfg, robot, s = self.config, self._template.true_robot, self._state
-        t = self._k * cfg.dt
-        pm = self.plant.observe(s, robot)
-        meas = (
-            pm["velocity"][:, 0],
-            pm["velocity"][:, 1],
-            pm["wheel_speeds"][:, 0],
-            pm["wheel_speeds"][:, 1],
-            pm["slip"][:, 0],
-            pm["slip"][:, 1],
-            pm["slip"][:, 2],
-        )
-        pose = (s[:, 0], s[:, 1], s[:, 2])
-        noisy = cfg.noise_wheel > 0 or any(cfg.noise_pose)
-        mem_before = self._mem.copy()
-        if noisy:
+    def _snapshot(self) -> Snapshot:
+        """The current true states as the step core's ``(N,)`` components."""
+        cfg, s = self.config, self._state
+        pm = self.plant.observe(s, self._template.true_robot)
+        vel, wheels, slip = pm["velocity"], pm["wheel_speeds"], pm["slip"]
+        noise = None
+        if cfg.noisy:
             draws = np.array([r.normal(size=5) for r in self._rngs])
-            pose_m = tuple(pose[j] + draws[:, j] * cfg.noise_pose[j] for j in range(3))
-            om_r = meas[2] + draws[:, 3] * cfg.noise_wheel
-            om_l = meas[3] + draws[:, 4] * cfg.noise_wheel
-            v_m, w_m = body_velocity(om_r, om_l, robot)
-            meas_m = (v_m, w_m, om_r, om_l, *meas[4:])
-        else:
-            pose_m, meas_m = pose, meas
-        out, mvec = observe_components(
-            self.task,
-            t,
-            pose_m,  # type: ignore[arg-type]
-            meas_m,
+            noise = [draws[:, j] for j in range(5)]
+        return Snapshot(
+            self._k * cfg.dt,
+            (s[:, 0], s[:, 1], s[:, 2]),
+            (vel[:, 0], vel[:, 1], wheels[:, 0], wheels[:, 1], slip[:, 0], slip[:, 1], slip[:, 2]),
             (s[:, 3], s[:, 4]),
             (self._torque[:, 0], self._torque[:, 1]),
             self._mem,
-            np,
+            noise,
         )
-        if noisy:
-            true_out = self.task.evaluate(t, *pose, meas[0], meas[1], mem_before.copy(), np)
-            errs = (true_out.reward_rho, true_out.head_err, true_out.dv)
-        else:
-            errs = (out.reward_rho, out.head_err, out.dv)
+
+    def _finish(
+        self, cols: list[Any], mvec: list[Any], errors: Any
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """The ``(N, d)`` observation and the batched info from the step core's columns."""
         n = self.num_envs
-        self._true_errors = tuple(_columns([e], n)[:, 0] for e in errs)
         mv = _columns(mvec, n)
-        if cfg.observation == "task":
-            obs = _columns([*out.obs, self._prev_action[:, 0], self._prev_action[:, 1]], n)
-            obs = obs.astype(np.float32)
-        else:
+        if self.config.observation == "measurement":
             obs = mv.astype(np.float32)
+        else:
+            obs = _columns(cols, n).astype(np.float32)
         info: dict[str, Any] = {
-            "measurement": {
-                "time": mv[:, 0],
-                "pose": mv[:, 1:4],
-                "velocity": mv[:, 4:6],
-                "wheel_speeds": mv[:, 6:8],
-                "wheel_angles": mv[:, 8:10],
-                "torque": mv[:, 10:12],
-                "reference": {
-                    "pose": mv[:, 12:15],
-                    "velocity": mv[:, 15:17],
-                    "acceleration": mv[:, 17:19],
-                    "omega_ddot": mv[:, 19],
-                },
-                "slip": mv[:, 20:23],
-                **{k: mv[:, 23 + j] for j, k in enumerate(self.task.measurement_extras)},
-            },
+            "measurement": self._template.measurement_layout.info(mv),
             "measurement_vector": mv.astype(np.float32),
-            "position_error": self._true_errors[0].copy(),
-            "heading_error": self._true_errors[1].copy(),
+            "position_error": _columns([errors[0]], n)[:, 0],
+            "heading_error": _columns([errors[1]], n)[:, 0],
         }
         if self._collision is not None:
             info["collision"] = self._collision.copy()

@@ -1,10 +1,10 @@
-"""Seeded, bounded generalised disturbances ``τ_d(t) = (d_v(t), d_ω(t))`` (001's τ_d).
+"""Seeded, bounded generalised disturbances ``τ_d(t) = (d_v(t), d_ω(t))`` (Fierro & Lewis (1997)'s τ_d).
 
 Input
     time ``t`` [s] (float or ``(N,)`` array).
 Output
     ``(d_v, d_ω)``: a force along the heading [N] and a yaw moment [N m], added to
-    ``B̄ τ`` in the reduced dynamics (``shared/spec/models.md``, rigid model).
+    ``B̄ τ`` in the reduced dynamics (docs/models.md, "Rigid model").
 Parameters
     :class:`DisturbanceSpec` (frozen): the kind, the amplitude per channel (which is also the
     bound, ``|d_j(t)| ≤ amplitude_j`` for every kind) and the frequencies.
@@ -29,18 +29,11 @@ from typing import Any
 
 import numpy as np
 
+from ..validation import boolean, choice, integer, known_keys, pair, positive
+
 __all__ = ["DisturbanceSpec", "Disturbance", "make_disturbance_spec"]
 
 _KINDS = ("none", "constant", "sinusoid", "noise")
-
-
-def _pair(name: str, value: Any) -> tuple[float, float]:
-    arr = np.asarray(value, dtype=float).reshape(-1)
-    if arr.size == 1:
-        arr = np.repeat(arr, 2)
-    if arr.size != 2 or not np.all(np.isfinite(arr)):
-        raise ValueError(f"disturbance {name} must be a finite number or pair, got {value!r}")
-    return float(arr[0]), float(arr[1])
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,16 +49,14 @@ class DisturbanceSpec:
     random_phase: bool = False  # sinusoid: draw φ_j per episode instead of using `phase`
 
     def __post_init__(self) -> None:
-        if self.kind not in _KINDS:
-            raise ValueError(f"disturbance kind must be one of {_KINDS}, got {self.kind!r}")
+        choice("disturbance kind", self.kind, _KINDS)
         for name in ("amplitude", "frequency", "phase"):
-            object.__setattr__(self, name, _pair(name, getattr(self, name)))
-        if min(self.amplitude) < 0:
-            raise ValueError(f"disturbance amplitude must be >= 0, got {self.amplitude}")
-        if not (math.isfinite(self.bandwidth) and self.bandwidth > 0):
-            raise ValueError(f"disturbance bandwidth must be > 0, got {self.bandwidth!r}")
-        if int(self.components) < 1:
-            raise ValueError(f"disturbance components must be >= 1, got {self.components!r}")
+            value = pair(f"disturbance {name}", getattr(self, name), broadcast=True)
+            object.__setattr__(self, name, value)
+        pair("disturbance amplitude", self.amplitude, lo=0.0)
+        positive("disturbance bandwidth", self.bandwidth, unit="rad/s")
+        integer("disturbance components", self.components, lo=1)
+        boolean("disturbance random_phase", self.random_phase)
 
     @property
     def bound(self) -> tuple[float, float]:
@@ -126,17 +117,6 @@ class Disturbance:
                 out[j] += a * math.sin(f * t + p)
         return out[0], out[1]
 
-    def batch(self, t: np.ndarray) -> np.ndarray:
-        """``(N, 2)`` values at an array of times."""
-        t = np.asarray(t, dtype=float)
-        out = np.broadcast_to(self.offset, (*t.shape, 2)).copy()
-        for j in (0, 1):
-            if self.amp.shape[1]:
-                out[..., j] += np.sum(
-                    self.amp[j] * np.sin(self.freq[j] * t[..., None] + self.phase[j]), axis=-1
-                )
-        return out
-
 
 def make_disturbance_spec(
     value: None | str | Mapping[str, Any] | DisturbanceSpec,
@@ -149,11 +129,9 @@ def make_disturbance_spec(
     if isinstance(value, str):
         return DisturbanceSpec(kind=value)
     if isinstance(value, Mapping):
-        allowed = set(DisturbanceSpec.__dataclass_fields__)
-        unknown = sorted(set(value) - allowed)
-        if unknown:
-            raise TypeError(f"disturbance got unknown key(s) {unknown}; valid: {sorted(allowed)}")
-        return DisturbanceSpec(**dict(value))
+        return DisturbanceSpec(
+            **known_keys("disturbance", value, sorted(DisturbanceSpec.__dataclass_fields__))
+        )
     raise TypeError(
         f"disturbance must be None, a kind name, a dict or a DisturbanceSpec, got {value!r}"
     )

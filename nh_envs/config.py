@@ -1,0 +1,273 @@
+"""The env's configuration: its flat, JSON-able kwargs parsed once into an :class:`EnvConfig`.
+
+:func:`build_config` turns the keyword arguments of :class:`~nh_envs.env.NonholonomicEnv`
+(``gym.make(id, **kwargs)``) into a frozen :class:`EnvConfig` and the episode's
+:class:`~nh_envs.tasks.Task`. Every kwarg is validated here, by :mod:`nh_envs.validation`,
+with a message that names it; kwargs that are not env kwargs go to the reference's factory.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from .dynamics.disturbance import DisturbanceSpec, make_disturbance_spec
+from .params import RobotParams, get_robot
+from .references import Path, Reference, TargetPose, make_path, make_reference
+from .tasks import TASKS, ParkingTask, PathFollowingTask, Task, TrackingTask
+from .validation import InvalidTypeError, boolean, choice, nonneg, pair, positive, real, triple
+
+__all__ = ["EnvConfig", "ENV_KWARGS", "OBS_MODES", "build_config", "build_task"]
+
+OBS_MODES = ("task", "measurement")
+MISMATCH_FIELDS = ("mass", "inertia", "wheel_radius", "half_track", "wheel_inertia", "com_offset")
+
+#: the keyword arguments of NonholonomicEnv (anything else goes to the reference)
+ENV_KWARGS = (
+    "plant",
+    "robot",
+    "reference",
+    "target",
+    "path_speed",
+    "dt",
+    "duration",
+    "n_substeps",
+    "friction",
+    "mismatch",
+    "disturbance",
+    "noise",
+    "observation",
+    "action_delay",
+    "init_position",
+    "init_heading",
+    "initial_pose",
+    "initial_velocity",
+    "max_error",
+    "epsilon",
+    "grip",
+    "obstacles",
+    "arena",
+    "collision_terminates",
+    "randomize",
+    "render_mode",
+)
+
+
+@dataclass(frozen=True, slots=True)
+class EnvConfig:
+    """The validated, flat configuration of a :class:`NonholonomicEnv` (JSON-able kwargs)."""
+
+    task: str = "tracking"
+    plant: str = "rigid"
+    robot: RobotParams = field(default_factory=lambda: get_robot("pioneer_p3dx"))
+    dt: float = 0.02  # control period [s]
+    duration: float = 20.0  # episode length [s] (truncation)
+    n_substeps: int | None = None  # plant substeps per control period (None: plant default)
+    friction: tuple[float, float] | None = None  # true (c_v [N m s], c_c [N m]) per wheel
+    mismatch: tuple[tuple[str, float], ...] = ()  # true = nominal field x factor
+    disturbance: DisturbanceSpec = field(default_factory=DisturbanceSpec)
+    noise_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)  # σ of x, y [m], θ [rad]
+    noise_wheel: float = 0.0  # σ of the wheel speeds [rad/s]
+    observation: str = "task"
+    action_delay: bool = False  # apply the previous action (one-step actuation delay)
+    init_position: float = 0.1  # half-width of the uniform start offset in x, y [m]
+    init_heading: float = 0.1  # half-width of the uniform start offset in θ [rad]
+    initial_pose: tuple[float, float, float] | None = None  # a fixed start (paper experiments)
+    initial_velocity: tuple[float, float] = (0.0, 0.0)  # (v, ω) at the start
+    max_error: float | None = None  # lost-the-reference distance [m] (None: task default)
+    plant_options: tuple[tuple[str, Any], ...] = ()  # e.g. epsilon, grip, obstacles
+
+    def __post_init__(self) -> None:
+        choice("task", self.task, sorted(TASKS))
+        choice("observation", self.observation, OBS_MODES)
+        positive("dt", self.dt, unit="s")
+        positive("duration", self.duration, unit="s")
+        if self.duration < self.dt:
+            raise ValueError(f"duration ({self.duration}) must be >= dt ({self.dt})")
+        for name in ("init_position", "init_heading", "noise_wheel"):
+            nonneg(name, getattr(self, name))
+        if min(self.noise_pose) < 0:
+            raise ValueError(f"noise pose σ must be >= 0, got {self.noise_pose}")
+        boolean("action_delay", self.action_delay)
+        for k, f in self.mismatch:
+            if k not in MISMATCH_FIELDS:
+                raise ValueError(
+                    f"mismatch key {k!r} is not a robot field; valid: {list(MISMATCH_FIELDS)}"
+                )
+            positive(f"mismatch factor for {k!r}", f)
+
+    @property
+    def max_steps(self) -> int:
+        return int(round(self.duration / self.dt))
+
+    @property
+    def noisy(self) -> bool:
+        """Whether the env adds measurement noise."""
+        return self.noise_wheel > 0 or any(self.noise_pose)
+
+    def true_robot(self, nominal: RobotParams | None = None) -> RobotParams:
+        """The plant's robot: the nominal one with the mismatch factors and the friction."""
+        r = self.robot if nominal is None else nominal
+        if self.mismatch:
+            r = r.scaled(**dict(self.mismatch))
+        if self.friction is not None:
+            r = r.replace(viscous_friction=self.friction[0], coulomb_friction=self.friction[1])
+        return r
+
+
+def _parse_friction(value: Any) -> tuple[float, float] | None:
+    if value is None:
+        return None
+    if isinstance(value, Mapping):
+        unknown = sorted(set(value) - {"viscous", "coulomb"})
+        if unknown:
+            raise TypeError(f"friction got unknown key(s) {unknown}; valid: viscous, coulomb")
+        value = (value.get("viscous", 0.0), value.get("coulomb", 0.0))
+    return pair("friction", value, lo=0.0, what="(c_v [N m s], c_c [N m])")
+
+
+def _parse_noise(value: Any) -> tuple[tuple[float, float, float], float]:
+    if value is None:
+        return (0.0, 0.0, 0.0), 0.0
+    if isinstance(value, Mapping):
+        unknown = sorted(set(value) - {"pose", "wheel_speeds"})
+        if unknown:
+            raise TypeError(f"noise got unknown key(s) {unknown}; valid: pose, wheel_speeds")
+        pose = triple("noise['pose']", value.get("pose", 0.0), broadcast=True, lo=0.0)
+        wheel = nonneg("noise['wheel_speeds']", value.get("wheel_speeds", 0.0))
+        return pose, wheel
+    if isinstance(value, (str, bytes, bool)) or not isinstance(value, (int, float)):
+        raise InvalidTypeError(f"noise must be None, a number or a dict, got {value!r}")
+    sigma = float(value)
+    return (sigma, sigma, sigma), sigma
+
+
+def _parse_mismatch(value: Any) -> tuple[tuple[str, float], ...]:
+    if value is None:
+        return ()
+    if not isinstance(value, Mapping):
+        raise InvalidTypeError(f"mismatch must be a dict of factors, got {value!r}")
+    return tuple(
+        sorted(
+            (str(k), real(f"mismatch[{k!r}]", v, lo=0.0, lo_open=True)) for k, v in value.items()
+        )
+    )
+
+
+def build_task(
+    task: str,
+    reference: str | Reference | Path | TargetPose | None,
+    reference_kwargs: dict[str, Any],
+    target: Any,
+    path_speed: Any,
+    duration: float,
+    max_error: float | None,
+) -> Task:
+    """The task object of one env (its reference, path or target built from the kwargs)."""
+    kw = {} if max_error is None else {"max_error": max_error}
+    if task == "parking":
+        if reference_kwargs:
+            raise TypeError(
+                f"Parking got unknown kwarg(s) {sorted(reference_kwargs)}; "
+                f"env kwargs are {list(ENV_KWARGS)}"
+            )
+        if isinstance(reference, TargetPose):
+            tgt = reference
+        else:
+            xyz = triple("target", (0.0, 0.0, 0.0) if target is None else target, what="(x, y, θ)")
+            tgt = TargetPose(*xyz)
+        return ParkingTask(tgt, **kw)
+    if target is not None:
+        raise TypeError("target= is a Parking kwarg; tracking and path following take reference=")
+    name = "lemniscate" if reference is None else reference
+    if task == "path_following":
+        path = _with_kwarg_context(make_path, name, reference_kwargs)
+        return PathFollowingTask(path, 0.5 if path_speed is None else path_speed, duration, **kw)
+    if path_speed is not None:
+        raise TypeError("path_speed= is a PathFollowing kwarg")
+    ref = _with_kwarg_context(make_reference, name, reference_kwargs)
+    return TrackingTask(ref, **kw)
+
+
+def _with_kwarg_context(factory: Any, name: Any, kwargs: dict[str, Any]) -> Any:
+    try:
+        return factory(name, **kwargs)
+    except TypeError as exc:
+        if isinstance(exc, InvalidTypeError):
+            raise
+        raise TypeError(
+            f"{exc} (kwargs that are not env kwargs {list(ENV_KWARGS)} go to the reference)"
+        ) from None
+
+
+def build_config(
+    task: str,
+    *,
+    plant: str,
+    robot: str | RobotParams,
+    reference: Any,
+    target: Sequence[float] | None,
+    path_speed: Any,
+    dt: Any,
+    duration: Any,
+    n_substeps: int | None,
+    friction: Any,
+    mismatch: Any,
+    disturbance: Any,
+    noise: Any,
+    observation: str,
+    action_delay: Any,
+    init_position: Any,
+    init_heading: Any,
+    initial_pose: Any,
+    initial_velocity: Any,
+    max_error: Any,
+    epsilon: Any,
+    grip: Any,
+    obstacles: Any,
+    arena: Any,
+    reference_kwargs: dict[str, Any],
+) -> tuple[EnvConfig, Task]:
+    """Validate the env's kwargs: the frozen config and the task (see the module docstring)."""
+    choice("task", task, sorted(TASKS))
+    if not isinstance(plant, str):
+        raise InvalidTypeError(f"plant must be a plant name (a string), got {plant!r}")
+    plant_options = {
+        key: val
+        for key, val in (
+            ("epsilon", epsilon),
+            ("grip", grip),
+            ("obstacles", obstacles),
+            ("arena", arena),
+        )
+        if val is not None
+    }
+    noise_pose, noise_wheel = _parse_noise(noise)
+    if max_error is not None:
+        positive("max_error", max_error, unit="m")
+    config = EnvConfig(
+        task=task,
+        plant=plant,
+        robot=get_robot(robot),
+        dt=real("dt", dt),
+        duration=real("duration", duration),
+        n_substeps=n_substeps,
+        friction=_parse_friction(friction),
+        mismatch=_parse_mismatch(mismatch),
+        disturbance=make_disturbance_spec(disturbance),
+        noise_pose=noise_pose,
+        noise_wheel=noise_wheel,
+        observation=observation,
+        action_delay=boolean("action_delay", action_delay),
+        init_position=real("init_position", init_position),
+        init_heading=real("init_heading", init_heading),
+        initial_pose=None if initial_pose is None else triple("initial_pose", initial_pose),
+        initial_velocity=pair("initial_velocity", initial_velocity, what="(v, ω)"),
+        max_error=None if max_error is None else float(max_error),
+        plant_options=tuple(sorted(plant_options.items())),
+    )
+    built = build_task(
+        task, reference, dict(reference_kwargs), target, path_speed, config.duration, max_error
+    )
+    return config, built
