@@ -1,4 +1,4 @@
-"""Tests of ``nh_envs.references`` (models.md "References")."""
+"""Tests of ``nh_envs.references`` (docs/models.md "References")."""
 
 from __future__ import annotations
 
@@ -122,7 +122,7 @@ def test_theta_is_tangent_for_any_time(t: float) -> None:
 
 # ----------------------------------------------------------------------------- closed forms
 def test_circle_closed_form() -> None:
-    c = Circle(radius=2.0, speed=2.0)  # 000 §IV: v_r = 2, ω_r = 1
+    c = Circle(radius=2.0, speed=2.0)  # Dong & Xu (2001), §IV: v_r = 2, ω_r = 1
     s = c.sample(0.0)
     assert (s.x, s.y, s.theta) == pytest.approx((2.0, 0.0, math.pi / 2))
     assert (s.v, s.omega, s.dv, s.domega, s.ddomega) == pytest.approx((2, 1, 0, 0, 0), abs=1e-12)
@@ -142,7 +142,7 @@ def test_circle_closed_form() -> None:
 
 
 def test_vertical_line_closed_form() -> None:
-    """001 §5.1: x = 1, y = v_r t, θ_r = 90°."""
+    """Fierro & Lewis (1997), §5.1: x = 1, y = v_r t, θ_r = 90°."""
     ref = VerticalLine(x0=1.0, speed=0.5)
     for t in (0.0, 1.0, 7.5):
         s = ref.sample(t)
@@ -368,6 +368,23 @@ def test_make_reference_errors() -> None:
         Sine(speed=float("inf"))
     with pytest.raises(TypeError):
         make_reference(Circle(), radius=2.0)
+
+
+def test_invalid_values_name_the_field() -> None:
+    with pytest.raises(TypeError, match="Circle.ccw"):
+        Circle(ccw=1)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"Circle.centre\[1\]"):
+        Circle(centre=(0.0, "a"))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="Sine.amplitude"):
+        Sine(amplitude=-0.1)
+    with pytest.raises(ValueError, match="TargetPose.x"):
+        TargetPose(x=float("nan"))
+    with pytest.raises(ValueError, match="Path.samples"):
+        Path(Circle(), samples=8)
+    with pytest.raises(ValueError, match="Path.t_end"):
+        Path(Line(), t_end=0.0)
+    with pytest.raises(ValueError, match="feasibility.dt"):
+        Circle().feasibility("pioneer_p3dx", dt=0.0)
 
 
 def test_refsample_is_frozen() -> None:
