@@ -253,3 +253,25 @@ def scalar_step(
 ) -> tuple[float, ...]:
     """The single env's fast path: :func:`step_components` on floats with ``math``."""
     return step_components(s, tau_r, tau_l, d_v, d_w, p, dt, n_sub, math)
+
+
+# -- used by the controllers ------------------------------------------------------------------
+def wheel_torques(q_v: Any, q_w: Any, p: Any) -> tuple[Any, Any]:
+    """τ = B̄⁻¹ Q: the wheel torques [N m] that produce the generalised force ``Q = (q_v, q_ω)``
+    [N, N m], with ``B̄⁻¹ = (r/2) [[1, 1/b], [1, −1/b]]`` (Fierro & Lewis (1997), eq. (12)).
+
+    ``p`` needs only ``wheel_radius`` and ``half_track`` (floats or ``(N,)`` arrays).
+    """
+    half_r = 0.5 * p.wheel_radius
+    return half_r * (q_v + q_w / p.half_track), half_r * (q_v - q_w / p.half_track)
+
+
+def wheel_space_inertia(p: Any) -> Any:
+    """Diagonal of the wheel-space inertia ``J = B̄⁻¹ M̄ B̄⁻ᵀ`` [kg m²].
+
+    With ``Ω = B̄ᵀ ν`` (no-slip rolling, ``B̄ᵀ = (1/r) [[1, b], [1, −b]]``) the reduced dynamics
+    ``M̄ ν̇ = B̄ τ`` read ``J Ω̇ = τ``; its diagonal is ``(r²/4)(M̄₁₁ + M̄₂₂/b²)`` (the
+    off-diagonal ``(r²/4)(M̄₁₁ − M̄₂₂/b²)`` couples the wheels).
+    """
+    r, b = p.wheel_radius, p.half_track
+    return 0.25 * r * r * (p.mass_eff + p.inertia_eff / (b * b))
