@@ -6,9 +6,11 @@ Importing this package imports every controller module, which registers itself i
 
 from .base import BASELINES, Baseline, NotApplicableError, make_baseline, register_baseline
 
-# controller modules register themselves on import (one line each, below)
+# controller modules register themselves on import, in this order: Fierro & Lewis (1997)
+# (kanayama, backstepping, nn_backstepping, stabilization), Lang (2013) (wheel_pi, ekf_kanayama),
+# Dong & Xu (2001) (dong_xu), LAJD (2021) (slip_frenet)
 # isort: split
-from . import backstepping, kanayama, nn_backstepping, stabilization  # noqa: F401, I001  (001, 002)
-from . import dong_xu, ekf_kanayama, slip_frenet  # noqa: F401, E402  (000, 002, 003)
+from . import kanayama, wheel_pi, backstepping, nn_backstepping, stabilization  # noqa: F401, I001
+from . import dong_xu, ekf_kanayama, slip_frenet  # noqa: F401, E402
 
 __all__ = ["BASELINES", "Baseline", "NotApplicableError", "make_baseline", "register_baseline"]

@@ -1,27 +1,27 @@
 """Kanayama wheel-speed tracking with online EKF calibration of the wheel geometry (Lang 2013).
 
 Source
-    X. Lang, "A trajectory tracking controller design for a nonholonomic mobile robot", 2013
-    (seed 002): "Kinematic Model and Controller Design" (Kanayama's law in wheel-speed form) and
-    "Parameter Estimation" (EKF on ``[x, y, θ, r, b]`` with the excitation ``Ω = (4, 2) rad/s``).
-    Restated in ``shared/spec/controllers.md`` §1 and §5.
+    X. Lang (2013), "A trajectory tracking controller design for a nonholonomic mobile robot",
+    ECE517 course report: "Kinematic Model and Controller Design" (Kanayama's law in wheel-speed
+    form) and "Parameter Estimation" (EKF on ``[x, y, θ, r, b]`` with the excitation
+    ``Ω = (4, 2) rad/s``). Restated in ``docs/controllers.md`` §1 and §5.
 
 Glossary
     ``X̂ = [x̂, ŷ, θ̂, r̂, b̂]``  EKF state (:mod:`nh_envs.estimation`); ``r̂, b̂`` wheel radius and
                              half track [m] as currently estimated
-    ``e, ν_c``               Kanayama error and velocity command (001 eqs. 19, 21;
-                             :mod:`baselines.kanayama`)
-    ``φ̇_i,c``                wheel-speed command ``(v_c ± b̂ ω_c)/r̂`` [rad/s] (002)
+    ``e, ν_c``               Kanayama error and velocity command (Fierro & Lewis (1997),
+                             eqs. (19), (21); :mod:`baselines.kanayama`)
+    ``φ̇_i,c``                wheel-speed command ``(v_c ± b̂ ω_c)/r̂`` [rad/s] (Lang (2013))
     ``K_p, K_i``             wheel-speed PI gains, placed from the nominal robot
-                             (:func:`baselines.kanayama.pi_gains`)
+                             (:func:`baselines.wheel_pi.pi_gains`)
     ``T_x, Ω_x``             optional open-loop excitation: wheel speeds ``Ω_x`` for the first
-                             ``T_x`` seconds (002's (4, 2) rad/s), then tracking
+                             ``T_x`` seconds (the paper's (4, 2) rad/s), then tracking
 
 Law (per control period)::
 
     X̂ ← EKF predict with the measured wheel speeds, then update with the measured pose
-    φ̇_c = Ω_x                                  if t < T_x    (excitation, 002)
-    φ̇_c = ((v_c + b̂ ω_c)/r̂, (v_c − b̂ ω_c)/r̂)  otherwise     (002 wheel-speed form)
+    φ̇_c = Ω_x                                  if t < T_x    (excitation)
+    φ̇_c = ((v_c + b̂ ω_c)/r̂, (v_c − b̂ ω_c)/r̂)  otherwise     (wheel-speed form)
     τ_i = K_p (φ̇_i,c − φ̇_i) + K_i ∫ (φ̇_i,c − φ̇_i) dt        (anti-windup, kinematic_pi's loop)
 
 The filter reads only the measured pose and wheel speeds (never the published ``v, ω``, which
@@ -29,64 +29,50 @@ the env derives from the wheel speeds with the *true* geometry). ``r̂, b̂`` ar
 ``[0.5, 2] ×`` nominal before use (a safeguard against a diverging filter; inactive in the
 tests). The default ``excitation_time = 0`` leaves the excitation to the reference: the
 ``Lang2013EKF-v0`` preset's reference is the circle whose nominal feed-forward wheel speeds are
-exactly (4, 2) rad/s, so tracking it *is* 002's excitation (``nh_envs/registration.py``).
+exactly (4, 2) rad/s, so tracking it *is* the paper's excitation (``nh_envs/registration.py``).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from nh_envs.estimation import EKFNoise, ekf_initial, ekf_predict, ekf_update
+from nh_envs.validation import nonneg, pair, real_fields
 
 from .base import Baseline, register_baseline
-from .kanayama import pi_gains, pi_step, read_measurement, wheel_pi_law
+from .measurement import read_measurement
+from .wheel_pi import WheelPIGains, pi_gains, pi_step, wheel_pi_law
 
-__all__ = ["EkfKanayamaGains", "ekf_kanayama_step", "EkfKanayama"]
+__all__ = ["EkfKanayamaGains", "EstimatedGeometry", "ekf_kanayama_step", "EkfKanayama"]
+
+#: the fields :class:`~nh_envs.estimation.EKFNoise` validates
+_NOISE_FIELDS = ("sigma_pose", "sigma_wheel", "q_xy", "q_theta", "prior_rel")
 
 
 @dataclass(frozen=True, slots=True)
-class EkfKanayamaGains:
-    """Kanayama + wheel PI gains (as ``kinematic_pi``), the EKF noise levels (as
+class EkfKanayamaGains(WheelPIGains):
+    """Kanayama + wheel PI gains (those of ``kinematic_pi``), the EKF noise levels (as
     :class:`nh_envs.estimation.EKFNoise`) and the optional excitation phase."""
 
-    k1: float = 10.0  # [1/s] (001 §5.2)
-    k2: float = 5.0  # [1/m^2]
-    k3: float = 4.0  # [1/m]
-    bandwidth: float = 10.0  # λ of each wheel loop [rad/s] (kinematic_pi's rule)
-    damping: float = 1.0  # ζ
-    kp: float | None = None  # K_p [N m s/rad]; None: 2 ζ λ J (nominal)
-    ki: float | None = None  # K_i [N m/rad]; None: λ² J (nominal)
     sigma_pose: tuple[float, float, float] = (0.01, 0.01, 0.01)  # R of the EKF [m, m, rad]
     sigma_wheel: float = 0.05  # σ_Ω of the EKF [rad/s]
     q_xy: float = 1e-3  # [m/√s]
     q_theta: float = 1e-3  # [rad/√s]
     prior_rel: float = 0.2  # prior σ of r, b relative to nominal [-]
     excitation_time: float = 0.0  # T_x: open-loop excitation length [s] (0: none)
-    excitation_speeds: tuple[float, float] = (4.0, 2.0)  # Ω_x [rad/s] (002)
+    excitation_speeds: tuple[float, float] = (4.0, 2.0)  # Ω_x [rad/s] (Lang (2013))
 
     def __post_init__(self) -> None:
-        for name in ("k1", "k2", "k3", "bandwidth", "damping"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"EkfKanayamaGains.{name} must be a finite number > 0, got {v!r}")
-        for name in ("kp", "ki"):
-            v = getattr(self, name)
-            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"EkfKanayamaGains.{name} must be None or > 0, got {v!r}")
-        t = self.excitation_time
-        if not (isinstance(t, (int, float)) and math.isfinite(t) and t >= 0):
-            raise ValueError(f"EkfKanayamaGains.excitation_time must be >= 0 [s], got {t!r}")
-        sp = np.asarray(self.excitation_speeds, dtype=float).reshape(-1)
-        if sp.size != 2 or not np.all(np.isfinite(sp)):
-            raise ValueError(
-                f"EkfKanayamaGains.excitation_speeds must be two finite numbers [rad/s], "
-                f"got {self.excitation_speeds!r}"
-            )
-        object.__setattr__(self, "excitation_speeds", (float(sp[0]), float(sp[1])))
+        o = "EkfKanayamaGains"
+        own = ("excitation_time", "excitation_speeds", *_NOISE_FIELDS)
+        real_fields(self, positive_only=True, optional=False, skip=("kp", "ki", *own))
+        real_fields(self, positive_only=True, skip=("k1", "k2", "k3", "bandwidth", "damping", *own))
+        nonneg(f"{o}.excitation_time", self.excitation_time, unit="s")
+        speeds = pair(f"{o}.excitation_speeds", self.excitation_speeds)
+        object.__setattr__(self, "excitation_speeds", speeds)
         self.noise()  # validates the EKF fields
 
     def noise(self) -> EKFNoise:
@@ -98,6 +84,14 @@ class EkfKanayamaGains:
             q_theta=self.q_theta,
             prior_rel=self.prior_rel,
         )
+
+
+class EstimatedGeometry(NamedTuple):
+    """The wheel geometry the filter currently believes, in the place of the robot for
+    :func:`nh_envs.dynamics.rigid.wheel_speeds` (``(n,)`` arrays)."""
+
+    wheel_radius: np.ndarray  # r̂ [m]
+    half_track: np.ndarray  # b̂ [m]
 
 
 def ekf_kanayama_step(b: EkfKanayama, obs: np.ndarray, st: dict[str, np.ndarray]) -> np.ndarray:
@@ -120,11 +114,11 @@ def ekf_kanayama_step(b: EkfKanayama, obs: np.ndarray, st: dict[str, np.ndarray]
     st["x"], st["P"] = ekf_update(st["x"], st["P"], pose, b.noise)
     st["prev"] = om
     st["started"][:] = 1
-    r_hat = np.clip(st["x"][:, 3], 0.5 * nom.wheel_radius, 2.0 * nom.wheel_radius)
-    b_hat = np.clip(st["x"][:, 4], 0.5 * nom.half_track, 2.0 * nom.half_track)
-    tau, integ = wheel_pi_law(
-        z, st["integral"], g, r_hat, b_hat, b.kp, b.ki, b.dt, nom.torque_limit
+    estimated = EstimatedGeometry(
+        np.clip(st["x"][:, 3], 0.5 * nom.wheel_radius, 2.0 * nom.wheel_radius),
+        np.clip(st["x"][:, 4], 0.5 * nom.half_track, 2.0 * nom.half_track),
     )
+    tau, integ = wheel_pi_law(z, st["integral"], g, estimated, b.kp, b.ki, b.dt, nom.torque_limit)
     excite = z.t < g.excitation_time - 1e-9
     if np.any(excite):
         err = np.asarray(g.excitation_speeds)[None, :] - om[excite]
@@ -136,7 +130,7 @@ def ekf_kanayama_step(b: EkfKanayama, obs: np.ndarray, st: dict[str, np.ndarray]
 
 @register_baseline("ekf_kanayama")
 class EkfKanayama(Baseline):
-    """002: Kanayama's wheel-speed law + wheel PI loop with ``r̂, b̂`` from an online EKF.
+    """Lang (2013): Kanayama's wheel-speed law + wheel PI loop with ``r̂, b̂`` from an online EKF.
 
     Internal state per env: the filter ``x`` ``(n, 5)``, ``P`` ``(n, 5, 5)``, the previous
     wheel speeds, the PI integrals and a started flag. ``estimates()`` returns the current

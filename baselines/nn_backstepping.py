@@ -1,58 +1,58 @@
 """Neural-network backstepping with online weight tuning (no model of the robot).
 
 Source
-    R. Fierro and F. L. Lewis, "Control of a nonholonomic mobile robot: backstepping kinematics
-    into dynamics", J. Robotic Systems 14(3), 1997 (seed 001), §4.1 and §4.3, eqs. 36-53;
-    the tuning law and the robustifying term are those of F. L. Lewis, A. Yesildirek, K. Liu,
+    R. Fierro and F. L. Lewis (1997), "Control of a nonholonomic mobile robot: backstepping
+    kinematics into dynamics", J. Robotic Systems 14(3): §4.1 and §4.3, eqs. (36)-(53); the
+    tuning law and the robustifying term are those of F. L. Lewis, A. Yesildirek, K. Liu,
     "Multilayer neural-net robot controller with guaranteed tracking performance", IEEE TNN 7(2),
-    1996 (001's ref. 24). Restated in ``shared/spec/controllers.md`` §3.
+    1996 (Fierro & Lewis's ref. 24). Restated in ``docs/controllers.md`` §3.
 
 Glossary
     ``ν = (v, ω)``                  measured body velocities
-    ``ν_c, ν̇_c``                    Kanayama's velocity command and its rate (001 eqs. 21-22)
-    ``e_c = ν_c − ν``               velocity tracking error (001 eq. 43)
-    ``x = [1, ν, ν_c, ν̇_c]``        network input (001 eq. 46) with the constant 1 of the
-                                    thresholds (eq. 37: thresholds are the first rows)
+    ``ν_c, ν̇_c``                    Kanayama's velocity command and its rate (eqs. (21)-(22))
+    ``e_c = ν_c − ν``               velocity tracking error (eq. (43))
+    ``x = [1, ν, ν_c, ν̇_c]``        network input (eq. (46)) with the constant 1 of the
+                                    thresholds (eq. (37): thresholds are the first rows)
     ``V̂ (7 × Nh), Ŵ (Nh+1 × 2)``    input and output weight estimates (first rows: thresholds)
     ``σ̂ = [1, σ(V̂ᵀx)]``             hidden-layer output, sigmoid ``σ(z) = 1/(1 + e^−z)``
     ``σ̂'``                          its Jacobian ``∂σ̂/∂(V̂ᵀx)``: a zero first row, then
                                     ``diag(σ(1 − σ))``
     ``f̂ = Ŵᵀ σ̂``                    the network's estimate of ``f(x) = M̄ ν̇_c + C(ν) ν_c + F(ν)``
-                                    (001 eq. 45)
+                                    (eq. (45))
     ``Ẑ = diag(Ŵ, V̂)``, ``‖Ẑ‖_F``   all weights, Frobenius norm; ``Z_M`` a bound on the ideal ones
     ``K4 = k4 I``                   velocity gain [N s/m, N m s/rad]: it multiplies ``e_c``
                                     directly, without ``M̄`` (the network knows no mass)
     ``F = f I, G = g I, κ``         learning rates [1/s] and the e-modification gain
     ``K_z``                         robustifying gain
-    ``B̄``                           input matrix ``(1/r)[[1, 1], [b, −b]]``
+    ``B̄``                           input matrix ``(1/r)[[1, 1], [b, −b]]``; ``τ = B̄⁻¹ τ̄`` is
+                                    :func:`nh_envs.dynamics.rigid.wheel_torques`
 
 Law (per env; batched over envs with stacked matrix products)::
 
-    τ̄ = Ŵᵀ σ(V̂ᵀ x) + K4 e_c − γ,   γ = −K_z (‖Ẑ‖_F + Z_M) e_c          (001 eqs. 50, 52)
-    τ  = B̄⁻¹ τ̄                                                         (001 eq. 12, τ̄ = B̄ τ)
-    dŴ/dt = F σ̂ e_cᵀ − F σ̂' V̂ᵀ x e_cᵀ − κ F ‖e_c‖ Ŵ                     (001 eq. 53a)
-    dV̂/dt = G x (σ̂'ᵀ Ŵ e_c)ᵀ − κ G ‖e_c‖ V̂                             (001 eq. 53b)
+    τ̄ = Ŵᵀ σ(V̂ᵀ x) + K4 e_c − γ,   γ = −K_z (‖Ẑ‖_F + Z_M) e_c          (eqs. (50), (52))
+    τ  = B̄⁻¹ τ̄                                                         (eq. (12), τ̄ = B̄ τ)
+    dŴ/dt = F σ̂ e_cᵀ − F σ̂' V̂ᵀ x e_cᵀ − κ F ‖e_c‖ Ŵ                     (eq. (53a))
+    dV̂/dt = G x (σ̂'ᵀ Ŵ e_c)ᵀ − κ G ‖e_c‖ V̂                             (eq. (53b))
 
-The weights are integrated by explicit Euler at the control period, after the torque of the
-step is computed from the current weights. ``Ŵ(0) = 0`` (no off-line learning); ``V̂(0)`` is
-drawn ``N(0, σ_V²)`` from the baseline's ``seed`` (with ``V̂(0) = 0`` too, every hidden unit
-would stay identical forever: controllers.md §3). Each env of a batch has its own weights; an
-episode start redraws that env's weights from the same seed (same start, same run).
+The weights are integrated by explicit Euler at the control period, after the torque of the step is
+computed from the current weights. ``Ŵ(0) = 0`` (no off-line learning); ``V̂(0)`` is drawn
+``N(0, σ_V²)`` from the baseline's ``seed`` (with ``V̂(0) = 0`` too, every hidden unit would stay
+identical forever: ``docs/controllers.md`` §3). Each env of a batch has its own weights; an episode
+start redraws that env's weights from the same seed (same start, same run).
 
 Model knowledge: **none** except ``B̄`` (the nominal wheel radius ``r`` and half track ``b``,
 needed to turn the generalised force ``τ̄`` into wheel torques). Mass, inertia, centre-of-mass
 offset and friction are learned online; the disturbance is fought by ``K4`` and ``γ``.
 
-Gains: 001 §5.2 gives ``k = (10, 5, 4)``, ``K4 = diag(25, 25)``, ``Nh = 10``, sigmoid,
-``F = G = diag(10, 10)``, ``κ = 0.1``. ``K_z`` and ``Z_M`` are not given (*chosen* once, for
-every experiment): ``Z_M = 20``, the order of the weight norm the tuning reaches on the
+Gains: Fierro & Lewis (1997), §5.2 gives ``k = (10, 5, 4)``, ``K4 = diag(25, 25)``, ``Nh = 10``,
+sigmoid, ``F = G = diag(10, 10)``, ``κ = 0.1``. ``K_z`` and ``Z_M`` are not given (*chosen* once,
+for every experiment): ``Z_M = 20``, the order of the weight norm the tuning reaches on the
 Fierro-Lewis line (``tests/test_baselines_fierro.py::test_nn_weights_stay_bounded``: ‖Ẑ‖_F peaks
-near 38 and ends near 11), and ``K_z = 1.25``, so that the robustifying gain
-``K_z (‖Ẑ‖_F + Z_M)`` starts at ≈ 28 with ``‖V̂(0)‖_F ≈ 0.3 √70 ≈ 2.5`` (controllers.md: a plain
-``γ = −25 e_c`` gives the paper's ordering with margin) and grows only with the weights, staying
-far below the explicit-Euler limit of the velocity loop at dt = 0.02 s
-(``dt (k4 + gain) / M̄₂₂ < 2``, i.e. a gain below ≈ 475 for ``fierro_lewis``).
-``σ_V = 0.3`` (controllers.md).
+near 38 and ends near 11), and ``K_z = 1.25``, so that the robustifying gain ``K_z (‖Ẑ‖_F + Z_M)``
+starts at ≈ 28 with ``‖V̂(0)‖_F ≈ 0.3 √70 ≈ 2.5`` (``docs/controllers.md`` §3: a plain
+``γ = −25 e_c`` gives the paper's ordering with margin) and grows only with the weights, staying far
+below the explicit-Euler limit of the velocity loop at dt = 0.02 s (``dt (k4 + gain) / M̄₂₂ < 2``,
+i.e. a gain below ≈ 475 for ``fierro_lewis``). ``σ_V = 0.3`` (``docs/controllers.md`` §3).
 """
 
 from __future__ import annotations
@@ -62,9 +62,13 @@ from typing import Any
 
 import numpy as np
 
+from nh_envs.dynamics.rigid import wheel_torques
+from nh_envs.validation import integer, real_fields
+
 from .backstepping import command_and_rate
 from .base import Baseline, register_baseline
-from .kanayama import check_positive_gains, read_measurement, torque_rows
+from .kanayama import KanayamaGains
+from .measurement import read_measurement, torque_rows
 
 __all__ = [
     "NNGains",
@@ -74,21 +78,19 @@ __all__ = [
     "nn_forward",
     "nn_weight_rates",
     "nn_control",
-    "generalized_to_wheel",
+    "nn_backstepping_law",
     "NNBackstepping",
 ]
 
-#: network inputs: the threshold's constant 1 and x = [ν, ν_c, ν̇_c] (001 eq. 46)
+#: network inputs: the threshold's constant 1 and x = [ν, ν_c, ν̇_c] (eq. (46))
 N_INPUTS = 7
 
 
 @dataclass(frozen=True, slots=True)
-class NNGains:
-    """001 §5.2 values; ``kz``, ``z_m`` and ``v_init_std`` chosen (module docstring)."""
+class NNGains(KanayamaGains):
+    """Fierro & Lewis (1997), §5.2 values; ``kz``, ``z_m`` and ``v_init_std`` chosen (module
+    docstring)."""
 
-    k1: float = 10.0  # [1/s]
-    k2: float = 5.0  # [1/m^2]
-    k3: float = 4.0  # [1/m]
     k4: float = 25.0  # K4 = k4 I, velocity gain on e_c [N s/m and N m s/rad]
     n_hidden: int = 10  # Nh, hidden sigmoid units
     f_rate: float = 10.0  # F = f I, learning rate of Ŵ [1/s]
@@ -96,16 +98,15 @@ class NNGains:
     kappa: float = 0.1  # κ, e-modification gain [s/m]
     kz: float = 1.25  # K_z, robustifying gain (chosen)
     z_m: float = 20.0  # Z_M, bound on the ideal weights ‖Z‖_F (chosen)
-    v_init_std: float = 0.3  # σ_V of V̂(0) ~ N(0, σ_V²) (controllers.md)
+    v_init_std: float = 0.3  # σ_V of V̂(0) ~ N(0, σ_V²) (docs/controllers.md §3)
 
     def __post_init__(self) -> None:
-        check_positive_gains(self)
-        if not isinstance(self.n_hidden, int) or isinstance(self.n_hidden, bool):
-            raise ValueError(f"NNGains.n_hidden must be an integer >= 1, got {self.n_hidden!r}")
+        real_fields(self, positive_only=True, optional=False, skip=("n_hidden",))
+        integer(f"{type(self).__name__}.n_hidden", self.n_hidden, lo=1)
 
 
 def network_inputs(v: Any, w: Any, vc: Any, wc: Any, dvc: Any, dwc: Any) -> np.ndarray:
-    """``x = [1, v, ω, v_c, ω_c, v̇_c, ω̇_c]`` rows ``(n, 7)`` (001 eq. 46 plus the threshold 1).
+    """``x = [1, v, ω, v_c, ω_c, v̇_c, ω̇_c]`` rows ``(n, 7)`` (eq. (46) plus the threshold 1).
 
     Floats (one env) or ``(n,)`` arrays.
     """
@@ -123,7 +124,7 @@ def nn_forward(
     x: np.ndarray, wh: np.ndarray, vh: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``f̂ = Ŵᵀ σ̂`` ``(n, 2)``, the hidden sigmoid ``s = σ(V̂ᵀx)`` and ``V̂ᵀx`` ``(n, Nh)``
-    (001 eqs. 37, 39; batched matrix products over the envs)."""
+    (Fierro & Lewis (1997), eqs. (37), (39); batched matrix products over the envs)."""
     z = (x[:, None, :] @ vh)[:, 0, :]  # V̂ᵀ x
     s = 0.5 + 0.5 * np.tanh(0.5 * z)  # σ(z) = 1/(1 + e^−z), overflow-free
     f_hat = wh[:, 0, :] + (s[:, None, :] @ wh[:, 1:, :])[:, 0, :]
@@ -139,7 +140,8 @@ def nn_weight_rates(
     vh: np.ndarray,
     g: NNGains,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``(dŴ/dt, dV̂/dt)`` of 001 eqs. 53a-b, batched (``s = σ(z)``, ``z = V̂ᵀx``).
+    """``(dŴ/dt, dV̂/dt)`` of Fierro & Lewis (1997), eqs. (53a)-(53b), batched (``s = σ(z)``,
+    ``z = V̂ᵀx``).
 
     With ``σ̂ = [1, s]`` and ``σ̂' = [0; diag(s(1−s))]``: ``σ̂' V̂ᵀx = [0, s(1−s) ⊙ z]`` and
     ``σ̂'ᵀ Ŵ e_c = s(1−s) ⊙ (Ŵ[1:] e_c)``.
@@ -156,7 +158,7 @@ def nn_weight_rates(
 def nn_control(
     x: np.ndarray, ec: np.ndarray, wh: np.ndarray, vh: np.ndarray, g: NNGains, dt: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One control step: ``τ̄`` ``(n, 2)`` (001 eqs. 50, 52) and the Euler-updated weights."""
+    """One control step: ``τ̄`` ``(n, 2)`` (eqs. (50), (52)) and the Euler-updated weights."""
     f_hat, s, z = nn_forward(x, wh, vh)
     z_norm = np.sqrt((wh * wh).sum(axis=(1, 2)) + (vh * vh).sum(axis=(1, 2)))  # ‖Ẑ‖_F
     gamma = -g.kz * (z_norm + g.z_m)[:, None] * ec
@@ -165,14 +167,32 @@ def nn_control(
     return tau_bar, wh + dt * dw, vh + dt * dv
 
 
-def generalized_to_wheel(f_v: Any, f_w: Any, r: Any, b: Any) -> tuple[Any, Any]:
-    """τ = B̄⁻¹ τ̄, ``B̄⁻¹ = (r/2)[[1, 1/b], [1, −1/b]]`` (001 eq. 12): the only model the NN uses."""
-    return 0.5 * r * (f_v + f_w / b), 0.5 * r * (f_v - f_w / b)
+def nn_backstepping_law(
+    v: Any,
+    w: Any,
+    vc: Any,
+    wc: Any,
+    dvc: Any,
+    dwc: Any,
+    wh: np.ndarray,
+    vh: np.ndarray,
+    g: NNGains,
+    p: Any,
+    dt: float,
+) -> tuple[Any, Any, np.ndarray, np.ndarray]:
+    """``(τR, τL, Ŵ, V̂)``: the torques ``τ = B̄⁻¹ τ̄`` (eq. (12); ``B̄`` from the robot ``p``,
+    the only model the NN uses) and the Euler-updated weights of one control step."""
+    x = network_inputs(v, w, vc, wc, dvc, dwc)
+    ec = torque_rows(vc - v, wc - w)  # e_c = ν_c − ν, rows (n, 2)
+    tau_bar, wh, vh = nn_control(x, ec, wh, vh, g, dt)
+    tau_r, tau_l = wheel_torques(tau_bar[:, 0], tau_bar[:, 1], p)
+    return tau_r, tau_l, wh, vh
 
 
 @register_baseline("nn_backstepping")
 class NNBackstepping(Baseline):
-    """001 §4.3 NN backstepping: online-learned ``f̂`` + ``K4 e_c`` + robustifying term.
+    """Fierro & Lewis (1997), §4.3 NN backstepping: online-learned ``f̂`` + ``K4 e_c`` +
+    robustifying term.
 
     Internal state per env: ``W`` ``(n, Nh+1, 2)`` and ``V`` ``(n, 7, Nh)``.
     """
@@ -187,11 +207,7 @@ class NNBackstepping(Baseline):
     def act(self, obs: np.ndarray, st: dict[str, np.ndarray]) -> np.ndarray:
         z = read_measurement(self, obs)
         vc, wc, dvc, dwc = command_and_rate(z, self.gains)
-        x = network_inputs(z.v, z.w, vc, wc, dvc, dwc)
-        ec = torque_rows(vc - z.v, wc - z.w)  # e_c = ν_c − ν, rows (n, 2)
-        tau_bar, st["W"], st["V"] = nn_control(x, ec, st["W"], st["V"], self.gains, self.dt)
-        p = self.nominal
-        tau_r, tau_l = generalized_to_wheel(
-            tau_bar[:, 0], tau_bar[:, 1], p.wheel_radius, p.half_track
+        tau_r, tau_l, st["W"], st["V"] = nn_backstepping_law(
+            z.v, z.w, vc, wc, dvc, dwc, st["W"], st["V"], self.gains, self.nominal, self.dt
         )
         return torque_rows(tau_r, tau_l)

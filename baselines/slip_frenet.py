@@ -1,12 +1,12 @@
-"""Slip-aware Serret–Frenet path following on the slow manifold (003).
+"""Slip-aware Serret–Frenet path following on the slow manifold (LAJD 2021).
 
 Source
-    "Trajectory tracking control of wheeled autonomous vehicles with slipping: an
-    oriented-manifold approach", Latin American Journal of Development 3(6), 2021 (seed 003),
-    §2.1 (curvilinear model), §3 (kinematic and dynamic controller), §4 (barrier ``E2``, gains,
-    the P3-DX lemniscate). Its kinematic law (eqs. 13-16) and part of its model are lost in the
-    extraction; ``shared/spec/controllers.md`` §6 restates the *method*, and the concrete law
-    below is *derived here* from it.
+    LAJD (2021), "Trajectory tracking control of wheeled autonomous vehicles with slipping: an
+    oriented-manifold approach", Latin American Journal of Development 3(6): §2.1 (curvilinear
+    model), §3 (kinematic and dynamic controller), §4 (barrier ``E2``, gains, the P3-DX
+    lemniscate). Its kinematic law (eqs. (13)-(16)) and part of its model are lost in the
+    extraction; ``docs/controllers.md`` §6 restates the *method*, and the concrete law below is
+    *derived here* from it.
 
 Glossary
     ``p = P0 + l (cos θ, sin θ)``  look-ahead point, ``l`` = the nominal robot's ``lookahead`` [m]
@@ -15,26 +15,28 @@ Glossary
                               heading relative to the path tangent
     ``(s_p, d_p, α_p)``       the same for ``p``; ``κ, κ'`` curvature and ``dκ/ds`` [1/m, 1/m²]
     ``(u, w, ω)``             forward and lateral velocity of P0 and yaw rate [m/s, m/s, rad/s]
-    ``µ̄ = (w̄, s̄R, s̄L)``       quasi-steady slip on the slow manifold (models.md;
+    ``µ̄ = (w̄, s̄R, s̄L)``       quasi-steady slip on the slow manifold (``docs/models.md``;
                               :func:`nh_envs.dynamics.flexible.slow_manifold_slip`) [m/s]
-    ``E2``                    barrier transform of ``d_p`` (003 §4), ``|d_p| < d0``
+    ``E2``                    barrier transform of ``d_p`` (LAJD (2021), §4), ``|d_p| < d0``
     ``v*``                    desired speed (``ref_v``), ``v̇*`` its rate (``ref_dv``)
     ``ε``                     the flexibility the controller *assumes* (gain ``epsilon``);
                               ``epsilon = 0`` is its "ε = 0 twin" (no slip compensation)
-    ``k1, k2, δ1``            003 §4 gains (speed, lateral, regulariser); ``k_ω``, ``d0`` chosen
+    ``k1, k2, δ1``            LAJD (2021), §4 gains (speed, lateral, regulariser); ``k_ω``,
+                              ``d0`` chosen
 
 Look-ahead Frenet kinematics (*derived*; :func:`lookahead_frenet_rates`). In the body frame the
 velocity of ``p`` is ``(u, w + l ω)``, so the Serret–Frenet equations of P0 with lateral slip
-(models.md, :func:`nh_envs.dynamics.flexible.frenet_rates`) hold for ``p`` with ``w → w + l ω``::
+(``docs/models.md``, "Flexible model"; :func:`nh_envs.dynamics.flexible.frenet_rates`) hold for
+``p`` with ``w → w + l ω``::
 
     ṡ_p = (u cos α_p − (w + l ω) sin α_p) / (1 − κ d_p)
     ḋ_p =  u sin α_p + (w + l ω) cos α_p
     α̇_p =  ω − κ ṡ_p
 
-(003's vector fields ``g1..g3`` have the same structure; tested against finite differences of a
-simulated trajectory.) ``(s_p, d_p, α_p, κ_p)`` are obtained from the measured P0 coordinates
-through the osculating circle at the foot point, corrected for ``κ'`` (:func:`lookahead_coordinates`;
-exact on lines and circles).
+(the paper's vector fields ``g1..g3`` have the same structure; tested against finite differences of
+a simulated trajectory.) ``(s_p, d_p, α_p, κ_p)`` are obtained from the measured P0 coordinates
+through the osculating circle at the foot point, corrected for ``κ'``
+(:func:`lookahead_coordinates`; exact on lines and circles).
 
 Velocity estimate (wheel encoders, as on the P3-DX). Odometry ``v_o = r(ΩR + ΩL)/2``,
 ``ω_o = r(ΩR − ΩL)/(2b)`` is biased by the longitudinal slip; the slow manifold predicts it
@@ -47,22 +49,22 @@ Kinematic layer (makes ``E2 → 0`` at rate ``k2``, ``v → v*`` at rate ``k1``;
 stable zero dynamics ``α̇_p = −(v/l) tan α_p`` on straight segments, so ``α → 0`` there and
 ``α_p → asin(l κ)`` on arcs)::
 
-    E2 = (2 d0/π) tan(π d_p / (2 d0))                                      (003 §4)
+    E2 = (2 d0/π) tan(π d_p / (2 d0))                                 (LAJD (2021), §4)
     ḋ_des = −k2 E2 cos²(π d_p / (2 d0))                  (so that Ė2 = −k2 E2)
     ω_c = [ḋ_des − v̂ sin α_p − w̄ cos α_p] / (l c_δ(α_p)),   c_δ = max(cos α_p, δ1)
 
-The ``w̄ cos α_p`` term is the lateral slip compensation: ``v̂ sin α + w̄ cos α =
-V sin(α + β)`` with the drift angle ``β = atan(w̄ / v̂)``, i.e. the drift angle added to the
-heading error (controllers.md §6). ``δ1`` keeps the inversion finite at ``α_p = ±π/2`` and
-makes driving the path backwards (``|α_p| > π/2``) unstable: there ``ω_c ≈ −v̂ sin α_p/(l δ1)``
-turns the robot towards ``α_p = 0``.
+The ``w̄ cos α_p`` term is the lateral slip compensation: ``v̂ sin α + w̄ cos α = V sin(α + β)``
+with the drift angle ``β = atan(w̄ / v̂)``, i.e. the drift angle added to the heading error
+(``docs/controllers.md`` §6). ``δ1`` keeps the inversion finite at ``α_p = ±π/2`` and makes driving
+the path backwards (``|α_p| > π/2``) unstable: there ``ω_c ≈ −v̂ sin α_p/(l δ1)`` turns the robot
+towards ``α_p = 0``.
 
 Dynamic layer (inverse dynamics of the rigid, ε = 0, model with the nominal robot)::
 
     v̇_des = v̇* − k1 (v̂ − v*),     ω̇_des = ω̇_c + k_ω (ω_c − ω̂)    (ω̇_c: backward difference)
-    τ = B̄⁻¹ [M̄ ν̇_des + C(ν̂) ν̂ + F(ν̂)]         (:func:`nh_envs.dynamics.rigid.inverse_dynamics`)
+    τ = B̄⁻¹ [M̄ ν̇_des + C(ν̂) ν̂ + F(ν̂)]        (:func:`nh_envs.dynamics.rigid.inverse_dynamics`)
 
-Chosen values (003 does not give them): ``d0 = 0.5 m`` (above the start offsets of the path
+Chosen values (the paper does not give them): ``d0 = 0.5 m`` (above the start offsets of the path
 tasks, well inside the curvature radius of the preset's lemniscate), ``k_ω = 10 1/s`` (the
 velocity loop ten times faster than the kinematic one). The controller never reads the
 plant's published slip (privileged) nor the published ``v, ω`` (true body velocities on the
@@ -79,6 +81,7 @@ import numpy as np
 
 from nh_envs.dynamics.flexible import FlexibleParams, frenet_rates, slow_manifold_slip
 from nh_envs.dynamics.rigid import body_velocity, inverse_dynamics
+from nh_envs.validation import nonneg, real, real_fields
 
 from .base import Baseline, register_baseline
 
@@ -95,30 +98,23 @@ __all__ = [
 
 @dataclass(frozen=True, slots=True)
 class SlipFrenetGains:
-    """003 §4 gains (``k1 = k2 = 1``, ``δ1 = 0.01``), the assumed ``ε`` and two chosen values."""
+    """LAJD (2021), §4 gains (``k1 = k2 = 1``, ``δ1 = 0.01``), the assumed ``ε`` and the chosen
+    values (module docstring)."""
 
-    k1: float = 1.0  # speed-error gain [1/s] (003 §4)
-    k2: float = 1.0  # lateral (barrier E2) gain [1/s] (003 §4)
-    delta1: float = 0.01  # δ1, regulariser of cos α_p [-] (003 §4)
+    k1: float = 1.0  # speed-error gain [1/s] (§4)
+    k2: float = 1.0  # lateral (barrier E2) gain [1/s] (§4)
+    delta1: float = 0.01  # δ1, regulariser of cos α_p [-] (§4)
     d0: float = 0.5  # barrier half-width [m] (chosen, module docstring)
     k_omega: float = 10.0  # yaw-rate loop gain of the dynamic layer [1/s] (chosen)
     rate_filter: float = 0.1  # time constant T_f of the ω̇_c low-pass [s] (chosen)
     epsilon: float = 3e-5  # ε assumed by the slip compensation [1/N · N]; 0: the ε = 0 twin
 
     def __post_init__(self) -> None:
-        for name in ("k1", "k2", "delta1", "d0", "k_omega", "rate_filter"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not (
-                isinstance(v, (int, float)) and math.isfinite(v) and v > 0
-            ):
-                raise ValueError(f"SlipFrenetGains.{name} must be a finite number > 0, got {v!r}")
-        e = self.epsilon
-        if isinstance(e, bool) or not (isinstance(e, (int, float)) and math.isfinite(e) and e >= 0):
-            raise ValueError(f"SlipFrenetGains.epsilon must be a finite number >= 0, got {e!r}")
-        if self.delta1 >= 1:
-            raise ValueError(
-                f"SlipFrenetGains.delta1 must be < 1 (a floor of |cos α|), got {self.delta1!r}"
-            )
+        o = "SlipFrenetGains"
+        real_fields(self, positive_only=True, optional=False, skip=("delta1", "epsilon"))
+        # δ1 is a floor of cos α_p: in (0, 1)
+        real(f"{o}.delta1", self.delta1, lo=0.0, lo_open=True, hi=1.0, hi_open=True)
+        nonneg(f"{o}.epsilon", self.epsilon)
 
 
 def lookahead_coordinates(
@@ -159,12 +155,11 @@ def lookahead_frenet_rates(
 
 
 def barrier(d: Any, d0: float) -> tuple[Any, Any]:
-    """``(E2, ∂E2/∂d)`` with ``E2 = (2 d0/π) tan(π d/(2 d0))`` (003 §4); ``d`` clipped to
-    ``±0.999 d0`` (003's "pre-controlling stage" is not modelled: beyond ``d0`` the barrier
-    saturates)."""
+    """``(E2, c)`` with ``E2 = (2 d0/π) tan(π d/(2 d0))`` (LAJD (2021), §4) and
+    ``c = cos(π d/(2 d0))``, so that ``∂E2/∂d = 1/c²``. ``d`` is clipped to ``±0.999 d0`` (the
+    paper's "pre-controlling stage" is not modelled: beyond ``d0`` the barrier saturates)."""
     a = 0.5 * math.pi * np.clip(d, -0.999 * d0, 0.999 * d0) / d0
-    c = np.cos(a)
-    return (2.0 * d0 / math.pi) * np.tan(a), 1.0 / (c * c)
+    return (2.0 * d0 / math.pi) * np.tan(a), np.cos(a)
 
 
 def odometry_with_slip(
@@ -208,9 +203,8 @@ def slip_frenet_law(
     l = p.lookahead
     v, w, w_bar = odometry_with_slip(om_r, om_l, tau_r, tau_l, p, g.epsilon)
     _, d_p, a_p, _ = lookahead_coordinates(d, alpha, kappa, dkappa, l)
-    e2, _ = barrier(d_p, g.d0)
-    c_half = np.cos(0.5 * math.pi * np.clip(d_p, -0.999 * g.d0, 0.999 * g.d0) / g.d0)
-    dd_des = -g.k2 * e2 * c_half * c_half
+    e2, c_half = barrier(d_p, g.d0)
+    dd_des = -g.k2 * e2 * c_half * c_half  # Ė2 = (∂E2/∂d) ḋ = −k2 E2
     ca = np.cos(a_p)
     c_reg = np.maximum(ca, g.delta1)
     w_c = (dd_des - v * np.sin(a_p) - w_bar * ca) / (l * c_reg)
@@ -218,7 +212,8 @@ def slip_frenet_law(
     dw_c = dw_c_prev + dt / (g.rate_filter + dt) * (fd - dw_c_prev)
     vd = dv_star - g.k1 * (v - v_star)
     wd = dw_c + g.k_omega * (w_c - w)
-    # slow-manifold correction of the surge equation, m (u̇ − ω w) = ΣF^x (models.md)
+    # slow-manifold correction of the surge equation, m (u̇ − ω w) = ΣF^x (docs/models.md,
+    # "Flexible model")
     vd_eff = vd - p.mass / p.mass_eff * w * w_bar
     tau_r_new, tau_l_new = inverse_dynamics(v, w, vd_eff, wd, p, 0.0, 0.0, np)
     return np.stack([tau_r_new, tau_l_new], axis=-1), w_c, dw_c
@@ -226,8 +221,8 @@ def slip_frenet_law(
 
 @register_baseline("slip_frenet")
 class SlipFrenet(Baseline):
-    """003: Serret–Frenet look-ahead path following, rigid inverse dynamics, slow-manifold slip
-    compensation for the assumed ``epsilon`` (``epsilon=0``: the ε = 0 twin).
+    """LAJD (2021): Serret–Frenet look-ahead path following, rigid inverse dynamics,
+    slow-manifold slip compensation for the assumed ``epsilon`` (``epsilon=0``: the ε = 0 twin).
 
     Runs the ``path_following`` task only (it reads ``path_d, path_alpha, path_kappa,
     path_dkappa``). Internal state per env: the previous yaw-rate command.
@@ -241,7 +236,7 @@ class SlipFrenet(Baseline):
         if not self.nominal.lookahead > 0:
             raise ValueError(
                 f"baseline 'slip_frenet' needs a robot with lookahead > 0 (the look-ahead point "
-                f"of 003), got lookahead={self.nominal.lookahead!r}; use pioneer_p3dx "
+                f"of LAJD 2021), got lookahead={self.nominal.lookahead!r}; use pioneer_p3dx "
                 "(l = 0.2 m) or robot.replace(lookahead=...)"
             )
 

@@ -13,6 +13,8 @@ import pytest
 import baselines
 import nh_envs  # noqa: F401  (registers the ids)
 from baselines.base import BASELINES, Baseline, NotApplicableError, register_baseline
+from baselines.kanayama import KanayamaGains
+from nh_envs.validation import InvalidTypeError
 
 sb3_eval = pytest.importorskip("stable_baselines3.common.evaluation")
 sb3_vec = pytest.importorskip("stable_baselines3.common.vec_env")
@@ -24,14 +26,15 @@ sb3_vec = pytest.importorskip("stable_baselines3.common.vec_env")
 THRESHOLDS: dict[str, float] = {
     # measured 1.8e-4 m (exact model: the error converges)
     "backstepping": 1e-3,
-    # measured 1.7e-2 m: 000 needs liminf |ω_r| > 0 (Theorem 1), the lemniscate's ω_r crosses 0,
-    # and its model ignores fierro_lewis's com offset (gyroscopic terms)
+    # measured 1.7e-2 m: Dong & Xu (2001) need liminf |ω_r| > 0 (Theorem 1), the lemniscate's
+    # ω_r crosses 0, and their model ignores fierro_lewis's com offset (gyroscopic terms)
     "dong_xu_adaptive": 5e-2,
     # measured 6.7e-4 m (exact geometry here: it equals kinematic_pi, the EKF stays at nominal)
     "ekf_kanayama": 2e-3,
     # measured 6.7e-4 m (the wheel PI lags the curvature changes a little)
     "kinematic_pi": 2e-3,
-    # measured 0.26 m: never recovers from ν(0) = 0 ≠ ν_c(0) (001 §5.3), yet stays bounded
+    # measured 0.26 m: never recovers from ν(0) = 0 ≠ ν_c(0) (Fierro & Lewis (1997), §5.3), yet
+    # stays bounded
     "kinematic_pvt": 0.6,
     # measured 5.0e-3 m (the network keeps learning the varying M̄ ν̇_c along the lemniscate)
     "nn_backstepping": 1.5e-2,
@@ -42,7 +45,8 @@ TRACKING_KW = {"robot": "fierro_lewis", "observation": "measurement"}
 
 
 #: an env per task for the contract tests (a robot every baseline of that task can drive;
-#: path following: the default pioneer_p3dx, which has the look-ahead 003's controller needs)
+#: path following: the default pioneer_p3dx, which has the look-ahead that the controller of
+#: LAJD (2021) needs)
 TASK_ENVS: dict[str, tuple[str, dict]] = {
     "tracking": (TRACKING_ID, TRACKING_KW),
     "parking": ("nh_envs/FierroLewis1997Parking-v0", {"observation": "measurement"}),
@@ -98,7 +102,7 @@ def test_make_baseline_unknown_name_and_gain():
         baselines.make_baseline("nope", env)
     with pytest.raises(TypeError, match=r"unknown gain\(s\) \['k9'\]"):
         baselines.make_baseline("backstepping", env, k9=1.0)
-    with pytest.raises(ValueError, match="k1 must be a finite number > 0"):
+    with pytest.raises(ValueError, match="k1 must be (a finite number )?> 0"):
         baselines.make_baseline("backstepping", env, k1=-1.0)
     with pytest.raises(ValueError, match="variant"):
         baselines.make_baseline(
@@ -106,6 +110,38 @@ def test_make_baseline_unknown_name_and_gain():
             gym.make("nh_envs/FierroLewis1997Parking-v0", observation="measurement"),
             variant="pid",
         )
+
+
+@pytest.mark.parametrize("bad", ["x", "1.0", None, True, complex(1, 0)])
+@pytest.mark.parametrize("name", sorted(BASELINES))
+def test_gains_are_real_numbers(name, bad):
+    """A gain that is not a real number is refused when the gains are built, naming the field."""
+    gains = BASELINES[name].Gains
+    with pytest.raises(InvalidTypeError, match=rf"{gains.__name__}\.k1 must be a real number"):
+        gains(k1=bad)
+
+
+def test_make_baseline_refuses_a_non_real_gain_at_construction():
+    env = _tracking_env()
+    with pytest.raises(InvalidTypeError, match=r"BacksteppingGains\.k1 must be a real number"):
+        baselines.make_baseline("backstepping", env, k1="x")
+    with pytest.raises(InvalidTypeError, match=r"WheelPIGains\.kp must be a real number"):
+        baselines.make_baseline("kinematic_pi", env, kp="5")
+    # the optional gains stay optional (None: derived from the nominal robot)
+    assert baselines.make_baseline("kinematic_pi", env, kp=None, ki=None).gains.kp is None
+
+
+def test_kanayama_gains_are_shared():
+    """Every law built on Kanayama's takes ``k1, k2, k3`` from one base, with the paper's
+    defaults (Fierro & Lewis (1997), §5.2)."""
+    on_kanayama = [n for n, c in BASELINES.items() if issubclass(c.Gains, KanayamaGains)]
+    assert sorted(on_kanayama) == [
+        "backstepping", "ekf_kanayama", "fierro_stabilization", "kinematic_pi", "kinematic_pvt",
+        "nn_backstepping",
+    ]  # fmt: skip
+    for name in on_kanayama:
+        g = BASELINES[name].Gains()
+        assert (g.k1, g.k2, g.k3) == (10.0, 5.0, 4.0), name
 
 
 @pytest.mark.parametrize("name", sorted(BASELINES))

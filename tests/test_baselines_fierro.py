@@ -1,8 +1,8 @@
-"""The claims of Fierro & Lewis 1997 (seed 001) and of the Kanayama law (002) as tests.
+"""The claims of Fierro & Lewis (1997) and of the Kanayama law (Lang (2013)) as tests.
 
-Experiments (``shared/spec/controllers.md``, table of experiments; presets in
-``nh_envs/registration.py``): ``fierro_line`` (001 §5.3), ``fierro_vertical`` (001 §5.1),
-``fierro_parking`` (001 §5.2), plus the linearisation of the Kanayama closed loop (002) and
+Experiments (``docs/controllers.md``, "Experiments from the papers"; presets in
+``nh_envs/registration.py``): ``fierro_line`` (§5.3), ``fierro_vertical`` (§5.1),
+``fierro_parking`` (§5.2), plus the linearisation of the Kanayama closed loop (Lang (2013)) and
 unit checks of the closed forms (ν̇_c, the NN weight rates) against independent computations.
 """
 
@@ -17,12 +17,19 @@ import nh_envs  # noqa: F401  (registers the ids)
 from baselines.kanayama import (
     KanayamaGains,
     error_rates,
-    pi_step,
     velocity_command,
     velocity_command_rate,
 )
 from baselines.nn_backstepping import NNGains, nn_forward, nn_weight_rates
-from nh_envs.dynamics.rigid import shaft_friction, wheel_speeds
+from baselines.wheel_pi import pi_step
+from nh_envs.dynamics.rigid import (
+    generalized_force,
+    shaft_friction,
+    wheel_space_inertia,
+    wheel_speeds,
+    wheel_torques,
+)
+from nh_envs.params import get_robot
 
 
 def rollout(env_id: str, name: str, **gains) -> dict[str, np.ndarray]:
@@ -61,11 +68,12 @@ def line_errors() -> dict[str, float]:
 
 
 def test_fierro_line_ordering(line_errors):
-    """001 §5.3: pvt worst, backstepping keeps a steady-state error, NN reduces it.
+    """Fierro & Lewis (1997), §5.3: pvt worst, backstepping keeps a steady-state error, NN
+    reduces it.
 
     RMS position error over the last 25 % (15-20 s) of the ``FierroLewis1997Line-v0`` run,
     measured: kinematic_pvt 3.11 m, backstepping 4.80 mm, nn_backstepping 1.09 mm
-    (controllers.md's reference run: ≈ 3.1 m, ≈ 4.8 mm, ≈ 1.3 mm). Margins: pvt > 1 m,
+    (``docs/controllers.md``'s reference run: ≈ 3.1 m, ≈ 4.8 mm, ≈ 1.3 mm). Margins: pvt > 1 m,
     backstepping within 10 % of the analytic F_v/(M̄₁₁ k4 k1) (next test), NN at least 2.5×
     below backstepping (measured 4.4×) and below 2 mm.
     """
@@ -92,17 +100,17 @@ def test_backstepping_steady_state_error_is_the_friction_offset(line_errors):
 
 
 def test_oracle_backstepping_removes_the_steady_state_error():
-    """001 §5.3: backstepping "requires exact knowledge of the dynamics to work properly".
-    With ``oracle=True`` (true friction known) the last-25 % RMS error drops from 4.8 mm to
-    0.32 mm (measured; only the unknown disturbance is left): asserted < 1 mm."""
+    """Fierro & Lewis (1997), §5.3: backstepping "requires exact knowledge of the dynamics to work
+    properly". With ``oracle=True`` (true friction known) the last-25 % RMS error drops from 4.8 mm
+    to 0.32 mm (measured; only the unknown disturbance is left): asserted < 1 mm."""
     oracle = _rms_last_quarter(rollout(LINE, "backstepping", oracle=True)["err"])
     assert oracle < 1e-3
 
 
 def test_nn_weights_stay_bounded():
-    """001 §4.3 (with ref. 24): the e-modification keeps the weight estimates bounded (UUB).
-    On the line with friction and disturbance ‖Ẑ‖_F measured: peak 37.7, final 11.4;
-    asserted: peak < 60 and finite."""
+    """Fierro & Lewis (1997), §4.3 (with their ref. 24): the e-modification keeps the weight
+    estimates bounded (UUB). On the line with friction and disturbance ‖Ẑ‖_F measured: peak 37.7,
+    final 11.4; asserted: peak < 60 and finite."""
     env = gym.make(LINE, observation="measurement")
     policy = baselines.make_baseline("nn_backstepping", env)
     obs, _ = env.reset(seed=0)
@@ -118,9 +126,9 @@ def test_nn_weights_stay_bounded():
 
 
 def test_fierro_vertical_backstepping_converges_with_manoeuvres():
-    """001 §5.1: from (2, 2, 0) to x = 1, y = 0.5 t, θ_r = 90°. Measured: final position error
-    4e-8 m, heading error 9e-9 rad, inside 1 cm after ≈ 5.6 s, and the speed changes sign
-    (forward and backward motion). Asserted: inside 1 cm from 8 s on, final < 1e-4 m and
+    """Fierro & Lewis (1997), §5.1: from (2, 2, 0) to x = 1, y = 0.5 t, θ_r = 90°. Measured: final
+    position error 4e-8 m, heading error 9e-9 rad, inside 1 cm after ≈ 5.6 s, and the speed changes
+    sign (forward and backward motion). Asserted: inside 1 cm from 8 s on, final < 1e-4 m and
     < 1e-3 rad, both signs of v."""
     run = rollout("nh_envs/FierroLewis1997Vertical-v0", "backstepping")
     assert run["err"][int(8.0 / 0.02) :].max() < 0.01
@@ -133,10 +141,11 @@ def test_fierro_vertical_backstepping_converges_with_manoeuvres():
     ("variant", "measured"), [("nn", "1.5 cm / 2.2°"), ("backstepping", "3.0 cm / 3.1°")]
 )
 def test_fierro_parking_settles_in_a_small_ball(variant, measured):
-    """001 §5.2: practical stabilization at the target from (−1, 1, 0), with forward and
-    backward manoeuvres. Ball: 5 cm and 5° (controllers.md), held over the last 5 s of 20 s.
-    Measured at the end: NN 1.5 cm / 2.2°, backstepping 3.0 cm / 3.1° (controllers.md: ≈ 3 cm
-    / 3° for backstepping); both inside the ball from ≈ 10 s on (asserted from 12 s on)."""
+    """Fierro & Lewis (1997), §5.2: practical stabilization at the target from (−1, 1, 0), with
+    forward and backward manoeuvres. Ball: 5 cm and 5° (``docs/controllers.md``), held over the last
+    5 s of 20 s. Measured at the end: NN 1.5 cm / 2.2°, backstepping 3.0 cm / 3.1°
+    (``docs/controllers.md``: ≈ 3 cm / 3° for backstepping); both inside the ball from ≈ 10 s on
+    (asserted from 12 s on)."""
     run = rollout("nh_envs/FierroLewis1997Parking-v0", "fierro_stabilization", variant=variant)
     settled = slice(int(12.0 / 0.02), None)
     assert run["err"][settled].max() < 0.05, measured
@@ -148,9 +157,9 @@ def test_fierro_parking_settles_in_a_small_ball(variant, measured):
 
 
 def test_parking_switched_excitation_stays_outside_a_small_ball():
-    """001 eq. 54 (``g = sin t`` while ``‖e‖ ≥ ε1``) as extracted: with ε1 = 0.02 the unit
-    excitation keeps the cart swinging and the robot never enters the 5 cm ball (measured:
-    0.3-0.75 m in the last 5 s). This is why the baseline's default is eq. 42."""
+    """Fierro & Lewis (1997), eq. (54) (``g = sin t`` while ``‖e‖ ≥ ε1``) as extracted: with
+    ε1 = 0.02 the unit excitation keeps the cart swinging and the robot never enters the 5 cm ball
+    (measured: 0.3-0.75 m in the last 5 s). This is why the baseline's default is eq. (42)."""
     run = rollout(
         "nh_envs/FierroLewis1997Parking-v0", "fierro_stabilization", g_function="switched"
     )
@@ -162,8 +171,9 @@ def test_parking_switched_excitation_stays_outside_a_small_ball():
     [(0.5, 0.0, (10.0, 5.0, 4.0)), (0.3, 0.4, (10.0, 5.0, 4.0)), (1.2, -0.7, (2.0, 8.0, 1.5))],
 )
 def test_kanayama_linearisation(vr, wr, k):
-    """002: the numerical Jacobian at e = 0 of ė(e) with ν = ν_c(e) (001 eqs. 20-21) has the
-    roots of s³ + (k1 + k3 vr) s² + (k1 k3 vr + k2 vr² + ωr²) s + (k1 k2 vr² + k3 vr ωr²)."""
+    """Lang (2013): the numerical Jacobian at e = 0 of ė(e) with ν = ν_c(e) (Fierro & Lewis (1997),
+    eqs. (20)-(21)) has the roots of
+    s³ + (k1 + k3 vr) s² + (k1 k3 vr + k2 vr² + ωr²) s + (k1 k2 vr² + k3 vr ωr²)."""
     g = KanayamaGains(*k)
 
     def closed_loop(e: np.ndarray) -> np.ndarray:
@@ -177,12 +187,12 @@ def test_kanayama_linearisation(vr, wr, k):
     got = np.sort_complex(np.linalg.eigvals(jac))
     want = np.sort_complex(np.roots(poly))
     np.testing.assert_allclose(got, want, atol=1e-6)
-    assert np.all(got.real < 0)  # Routh-Hurwitz (002)
+    assert np.all(got.real < 0)  # Routh-Hurwitz (Lang (2013))
 
 
 def test_velocity_command_rate_is_the_time_derivative():
-    """001 eq. 22: the closed-form ν̇_c equals the central difference of ν_c along the error
-    dynamics (eq. 20) and the reference's rates."""
+    """Fierro & Lewis (1997), eq. (22): the closed-form ν̇_c equals the central difference of ν_c
+    along the error dynamics (eq. (20)) and the reference's rates."""
     rng = np.random.default_rng(0)
     g = KanayamaGains()
     for _ in range(20):
@@ -222,9 +232,25 @@ def test_scalar_and_batched_paths_agree():
         np.testing.assert_allclose(one, many, rtol=1e-5, atol=1e-6, err_msg=name)
 
 
+def test_wheel_torques_and_wheel_space_inertia_of_the_input_matrix():
+    """``rigid.wheel_torques`` is ``B̄⁻¹`` (it inverts ``rigid.generalized_force`` without friction
+    and disturbance), ``rigid.wheel_space_inertia`` the diagonal of ``B̄⁻¹ M̄ B̄⁻ᵀ``."""
+    p = get_robot("fierro_lewis").replace(viscous_friction=0.0, coulomb_friction=0.0)
+    rng = np.random.default_rng(2)
+    tau_r, tau_l, om_r, om_l = rng.normal(size=(4, 10))
+    q_v, q_w = generalized_force(tau_r, tau_l, om_r, om_l, 0.0, 0.0, p)
+    np.testing.assert_allclose(wheel_torques(q_v, q_w, p), (tau_r, tau_l), rtol=1e-12)
+    r, b = p.wheel_radius, p.half_track
+    b_bar = np.array([[1.0, 1.0], [b, -b]]) / r
+    b_inv = np.linalg.inv(b_bar)
+    j = b_inv @ np.diag([p.mass_eff, p.inertia_eff]) @ b_inv.T
+    np.testing.assert_allclose(wheel_space_inertia(p), j[0, 0], rtol=1e-12)
+    np.testing.assert_allclose(wheel_space_inertia(p), j[1, 1], rtol=1e-12)
+
+
 def test_nn_weight_rates_match_the_matrix_form():
-    """001 eqs. 53a-b written with explicit σ̂ (Nh+1) and σ̂' ((Nh+1) × Nh) matrices, one env at
-    a time, equal the batched implementation."""
+    """Fierro & Lewis (1997), eqs. (53a)-(53b) written with explicit σ̂ (Nh+1) and σ̂' ((Nh+1) × Nh)
+    matrices, one env at a time, equal the batched implementation."""
     rng = np.random.default_rng(1)
     g = NNGains()
     n, nh = 3, g.n_hidden

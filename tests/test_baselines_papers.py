@@ -1,11 +1,11 @@
-"""The claims of 000 (Dong & Xu), 002 (Lang, EKF) and 003 (slip, Serret–Frenet), with numbers.
+"""The claims of Dong & Xu (2001), Lang (2013, EKF) and LAJD (2021, slip) as tests.
 
-Each paper claim is a test on its preset (``nh_envs/registration.py``); measured values are
-written next to the asserted bounds. Slip (003) at the paper's ε = 3e-5 changes the path
-deviation by 0.05 mm (models.md, "Realism"), so the claims "slip-aware beats its ε = 0 twin"
-and "deviation grows with speed" are tested at ε = 1e-2, where slip is visible; the ε = 3e-5
-result is recorded as what it is (no lateral advantage; the compensation reproduces the
-rigid-plant run and cuts the speed error 10x).
+Each paper claim is a test on its preset (``nh_envs/registration.py``); measured values are written
+next to the asserted bounds. Slip (LAJD (2021)) at the paper's ε = 3e-5 changes the path deviation
+by 0.05 mm (``docs/models.md``, "Flexible model"), so the claims "slip-aware beats its ε = 0 twin"
+and "deviation grows with speed" are tested at ε = 1e-2, where slip is visible; the ε = 3e-5 result
+is recorded as what it is (no lateral advantage; the compensation reproduces the rigid-plant run and
+cuts the speed error 10x).
 """
 
 from __future__ import annotations
@@ -26,8 +26,8 @@ from baselines.dong_xu import (
     input_matrix_inverse,
     regressor,
 )
-from baselines.kanayama import WheelPIGains, pi_gains, pi_step
 from baselines.slip_frenet import lookahead_coordinates, lookahead_frenet_rates
+from baselines.wheel_pi import WheelPIGains, pi_gains, pi_step
 from nh_envs.dynamics.rigid import accelerations
 from nh_envs.estimation import EKFNoise, OdometryEKF, ekf_motion
 from nh_envs.params import get_robot
@@ -38,7 +38,7 @@ def _ix(env):
     return {n: i for i, n in enumerate(env.unwrapped.observation_names)}
 
 
-# -- 000: Dong & Xu ---------------------------------------------------------------------------
+# -- Dong & Xu (2001) --------------------------------------------------------------------------
 def test_chained_form_dynamics_match_the_rigid_plant():
     """M2 u̇ + C2 u = B2 τ on the rigid plant's accelerations; Y2 a = M2 ξ̇ + C2 ξ; B2⁻¹."""
     rng = np.random.default_rng(0)
@@ -99,9 +99,9 @@ def _run_dong_xu(env, policy, record=False):
 
 
 def test_dong_xu_paper_case_converges_at_dt_0001():
-    """000 §IV with its gains (Γ = I, â(0) = (0.5, 0.5)) at dt = 0.001: q − q_d → 0, q̇ − q̇_d → 0,
-    p → 0, â bounded. Measured at t = 20 s: position 1.4e-8 m, heading 8.6e-9 rad, max |â| 1.99,
-    |p| 3e-9 (float32 observations limit the floor)."""
+    """Dong & Xu (2001), §IV with its gains (Γ = I, â(0) = (0.5, 0.5)) at dt = 0.001: q − q_d → 0,
+    q̇ − q̇_d → 0, p → 0, â bounded. Measured at t = 20 s: position 1.4e-8 m, heading 8.6e-9 rad,
+    max |â| 1.99, |p| 3e-9 (float32 observations limit the floor)."""
     env = gym.make("nh_envs/DongXu2001-v0", observation="measurement")
     pol = baselines.make_baseline("dong_xu_adaptive", env, preset="paper")
     assert pol.gains == DongXuGains.preset("paper")
@@ -136,8 +136,9 @@ def test_dong_xu_safe_defaults_converge_at_dt_002():
 
 
 def test_dong_xu_paper_gains_diverge_at_dt_002_safe_gains_do_not():
-    """The documented deviation (controllers.md §4): the paper case at dt = 0.02 diverges with
-    Γ = I (measured: |â| ≈ 5e3 and 2.2 m error at 3 s) and converges with the safe Γ = 100 I."""
+    """The documented deviation (``docs/controllers.md`` §4): the paper case at dt = 0.02 diverges
+    with Γ = I (measured: |â| ≈ 5e3 and 2.2 m error at 3 s) and converges with the safe
+    Γ = 100 I."""
     kw = {"observation": "measurement", "dt": 0.02}
     env = gym.make("nh_envs/DongXu2001-v0", **kw, duration=3.0)
     res = _run_dong_xu(env, baselines.make_baseline("dong_xu_adaptive", env, preset="paper"))
@@ -158,7 +159,7 @@ def test_dong_xu_gains_validation():
     assert pol.gains.gamma == (3.0, 3.0) and pol.gains.a0 == (0.5, 0.5)
 
 
-# -- 002: EKF calibration ---------------------------------------------------------------------
+# -- Lang (2013): EKF calibration --------------------------------------------------------------
 def test_ekf_jacobians_match_finite_differences():
     rng = np.random.default_rng(1)
     n, h = 8, 0.05
@@ -183,8 +184,8 @@ def test_ekf_jacobians_match_finite_differences():
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_ekf_converges_within_one_percent_under_002_excitation(seed):
-    """002: wheel speeds (4, 2) rad/s (open loop through a wheel PI loop) on the Lang preset
+def test_ekf_converges_within_one_percent_under_lang_excitation(seed):
+    """Lang (2013): wheel speeds (4, 2) rad/s (open loop through a wheel PI loop) on the Lang preset
     (truth r × 0.9, b × 1.1, noisy pose and encoders). The estimates start at the nominal
     geometry (11 % and 9 % off) and stay within 1 % of the truth from t = 2 s to 10 s (measured
     at seed 0: |r̂/r − 1| ≤ 6e-4, |b̂/b − 1| ≤ 2.3e-3 after 2 s)."""
@@ -259,7 +260,7 @@ def test_ekf_kanayama_open_loop_excitation_phase():
         baselines.make_baseline("ekf_kanayama", env, excitation_time=-1.0)
 
 
-# -- 003: slip-aware Serret–Frenet ------------------------------------------------------------
+# -- LAJD (2021): slip-aware Serret–Frenet -----------------------------------------------------
 def _lookahead_truth(env, s_guess):
     u = env.unwrapped
     x, y, th = u.state[:3]
@@ -355,11 +356,11 @@ def test_slip_frenet_beats_its_rigid_twin_where_slip_is_visible():
 
 
 def test_slip_frenet_at_the_papers_epsilon():
-    """At 003's ε = 3e-5 slip changes the deviation by only 0.05 mm: measured mean |d_p| 0.2546 mm
-    slip-aware, 0.2093 mm for the twin (slip happens to offset part of the twin's own error), and
-    0.2547 mm for the twin on the *rigid* plant. So the claim "slip-aware is better" is not
-    visible laterally at the paper's ε; what is visible is that the compensation is exact: on the
-    flexible plant the slip-aware controller reproduces the rigid-plant run (relative difference
+    """At LAJD (2021)'s ε = 3e-5 slip changes the deviation by only 0.05 mm: measured mean |d_p|
+    0.2546 mm slip-aware, 0.2093 mm for the twin (slip happens to offset part of the twin's own
+    error), and 0.2547 mm for the twin on the *rigid* plant. So the claim "slip-aware is better" is
+    not visible laterally at the paper's ε; what is visible is that the compensation is exact: on
+    the flexible plant the slip-aware controller reproduces the rigid-plant run (relative difference
     < 1e-3), and its speed error is 10x smaller (4.7e-6 vs 5.0e-5 m/s)."""
     env = gym.make("nh_envs/SlipLemniscate2021-v0", observation="measurement")
     assert env.unwrapped.plant.params.epsilon == 3e-5
@@ -375,8 +376,8 @@ def test_slip_frenet_at_the_papers_epsilon():
 
 
 def test_slip_frenet_deviation_grows_with_speed():
-    """003 §4.2: deviations grow with v*. ε = 1e-2, constant v* ∈ {0.3, 0.6, 0.9} m/s, mean |d_p|
-    over 10-25 s. Measured: slip-aware 0.087, 0.44, 2.2 mm; ε = 0 twin 1.4, 12.6, 34 mm."""
+    """LAJD (2021), §4.2: deviations grow with v*. ε = 1e-2, constant v* ∈ {0.3, 0.6, 0.9} m/s, mean
+    |d_p| over 10-25 s. Measured: slip-aware 0.087, 0.44, 2.2 mm; ε = 0 twin 1.4, 12.6, 34 mm."""
     aware, twin = [], []
     for v in (0.3, 0.6, 0.9):
         env = gym.make(
