@@ -1,12 +1,13 @@
 """Extended Kalman filter for odometry calibration: pose and wheel geometry ``[x, y, θ, r, b]``.
 
 Source
-    X. Lang, "A trajectory tracking controller design for a nonholonomic mobile robot", 2013
-    (seed 002), "Parameter Estimation"; restated in ``shared/spec/controllers.md`` §5.
+    X. Lang, "A trajectory tracking controller design for a nonholonomic mobile robot", 2013,
+    "Parameter Estimation"; restated in docs/controllers.md, "5. Extended-Kalman-filter
+    calibration".
 
 Glossary
     ``X = [x, y, θ, r, b]``  filter state: pose of the axle midpoint [m, m, rad], wheel radius
-                             ``r`` [m] and half track ``b`` [m]; ``ṙ = ḃ = 0`` (002)
+                             ``r`` [m] and half track ``b`` [m]; ``ṙ = ḃ = 0`` (Lang (2013))
     ``P``                    5×5 state covariance
     ``Ω = (ΩR, ΩL)``         measured wheel spin rates [rad/s]: the filter's *input*
     ``S, D``                 ``(ΩR + ΩL)/2`` and ``(ΩR − ΩL)/2`` [rad/s]
@@ -14,7 +15,7 @@ Glossary
     ``z = (x, y, θ)``        measured pose: the filter's *measurement* (``H = [I₃ 0]``)
     ``Q, R``                 process and measurement noise covariances (:class:`EKFNoise`)
 
-Model (002: ``ẋ = r S cos θ``, ``ẏ = r S sin θ``, ``θ̇ = r D / b``, ``ṙ = ḃ = 0``), discretised
+Model (Lang (2013): ``ẋ = r S cos θ``, ``ẏ = r S sin θ``, ``θ̇ = r D / b``, ``ṙ = ḃ = 0``), discretised
 over one control period ``h`` with the wheel speeds averaged over the period (trapezoid) and
 the heading at the midpoint (second order, *derived*)::
 
@@ -26,7 +27,7 @@ Predict ``X⁺ = f(X, Ω)``, ``P⁺ = F P Fᵀ + G Σ_Ω Gᵀ + Q_w h`` with the
 differences). Update with the pose: innovation ``z − HX`` (heading wrapped to (−π, π]),
 ``K = P Hᵀ (H P Hᵀ + R)⁻¹``, Joseph-form covariance (:func:`ekf_update`).
 
-Noise covariances (:class:`EKFNoise`, documented defaults; 002 takes Q = R = I "for simplicity",
+Noise covariances (:class:`EKFNoise`, documented defaults; Lang (2013) takes Q = R = I "for simplicity",
 which is not dimensionally meaningful here):
 
 * ``R = diag(σ_x², σ_y², σ_θ²)``, ``σ_pose = (0.01 m, 0.01 m, 0.01 rad)``: a motion-capture or
@@ -34,12 +35,12 @@ which is not dimensionally meaningful here):
 * ``Σ_Ω = σ_Ω² I``, ``σ_Ω = 0.05 rad/s``: encoder-rate noise, mapped through ``G``;
 * ``Q_w = diag(q_xy², q_xy², q_θ², q_r², q_b²)`` per second: ``q_xy = 1e-3 m/√s`` and
   ``q_θ = 1e-3 rad/√s`` for unmodelled motion (small slip, discretisation); ``q_r = q_b = 0``
-  (002: constant parameters);
+  (Lang (2013): constant parameters);
 * prior ``P0 = diag(σ_x², σ_y², σ_θ², (ρ r₀)², (ρ b₀)²)`` with ``ρ = 0.2``: the nominal
   geometry is trusted to 20 % (the mismatch scenarios are 10-20 %).
 
 Observability: ``r`` is seen through the distance travelled per wheel turn (``S ≠ 0``), ``r/b``
-through the heading change (``D ≠ 0``); 002 drives ``Ω = (4, 2) rad/s`` so that both hold.
+through the heading change (``D ≠ 0``); Lang (2013) drives ``Ω = (4, 2) rad/s`` so that both hold.
 Every function is batched over envs: ``X`` is ``(n, 5)``, ``P`` is ``(n, 5, 5)``.
 """
 
@@ -71,8 +72,8 @@ class EKFNoise:
     sigma_wheel: float = 0.05  # σ_Ω of each measured wheel speed [rad/s]
     q_xy: float = 1e-3  # random-walk density of x, y [m/√s]
     q_theta: float = 1e-3  # random-walk density of θ [rad/√s]
-    q_r: float = 0.0  # random-walk density of r [m/√s] (002: r constant)
-    q_b: float = 0.0  # random-walk density of b [m/√s] (002: b constant)
+    q_r: float = 0.0  # random-walk density of r [m/√s] (Lang (2013): r constant)
+    q_b: float = 0.0  # random-walk density of b [m/√s] (Lang (2013): b constant)
     prior_rel: float = 0.2  # ρ: prior σ of r, b relative to their initial values [-]
 
     def __post_init__(self) -> None:
