@@ -18,7 +18,7 @@ Error coordinates
 
     Parking: the tracking errors with the constant target pose as the reference.
 
-Reward (all tasks; bounded in ``[−0.85, 1]``)::
+Reward (all tasks; bounded in ``[−0.45, 1]`` for actions in [−1, 1])::
 
     r = w_g exp(−(ρ/σ)²) + w_s exp(−ρ/λ) + w_h exp(−(e_h/σ_h)²) [+ w_v exp(−((v − v*)/σ_v)²)]
         − 0.05 |a|²/2 − 0.1 |a − a_prev|²/2
