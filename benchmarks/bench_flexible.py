@@ -1,4 +1,4 @@
-"""Compute benchmark of the flexible (ε-slip) plant (``shared/spec/benchmarks.md``).
+"""Compute benchmark of the flexible (ε-slip) plant (docs/benchmarks.md).
 
 Prints, in one run (ratios measured side by side; no assertions on time):
 
@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -23,6 +25,9 @@ from nh_envs.dynamics import rigid
 from nh_envs.dynamics.flexible import FlexibleParams, FlexiblePlant
 from nh_envs.dynamics.plant import RigidPlant
 from nh_envs.params import PRESETS
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from oracles import flexible_reference_solution  # noqa: E402  (the tests' Radau oracle)
 
 P = PRESETS["pioneer_p3dx"]
 DT = 0.02
@@ -71,29 +76,35 @@ def step_ratios(quick: bool) -> None:
     for eps in (3e-5, 1e-3, 1e-2):
         for ns in (None, 4):
             fl = FlexiblePlant(ns, epsilon=eps)
-            s_f = tuple(float(c) for c in fl.initial_state([[0.1, 0.2, 0.3]], [[0.6, 0.4]], P)[0])
+            s_f = tuple(
+                float(c) for c in fl.initial_state([[0.1, 0.2, 0.3]], [[0.6, 0.4]], P)[0][0]
+            )
             # interleave the two measurements so that machine noise hits both
             tr = _time(lambda: rig.step_scalar(s_r, tau, dist, P, DT), n, reps)
             tf = _time(lambda fl=fl, s_f=s_f: fl.step_scalar(s_f, tau, dist, P, DT), n, reps)
             tr = min(tr, _time(lambda: rig.step_scalar(s_r, tau, dist, P, DT), n, reps))
-            print(f"{eps:8.0e} {fl.substeps(P):8d} {tr * 1e6:9.1f} {tf * 1e6:9.1f} {tf / tr:6.2f}")
+            print(
+                f"{eps:8.0e} {fl.n_substeps(P):8d} {tr * 1e6:9.1f} {tf * 1e6:9.1f} {tf / tr:6.2f}"
+            )
     N = 1024
     rng = np.random.default_rng(0)
     pose, vel = rng.normal(size=(N, 3)), rng.uniform(-1, 1, size=(N, 2))
     tq = rng.uniform(-1, 1, size=(N, 2))
     d = np.zeros((N, 2))
-    xr = rig.initial_state(pose, vel, P)
+    xr, _ = rig.initial_state(pose, vel, P)
     nb = 100 if quick else 400
     print(f"\nstep time, batched N = {N}")
     print(f"{'eps':>8} {'substeps':>8} {'rigid us':>9} {'flex us':>9} {'ratio':>6}")
     for eps in (3e-5, 1e-3, 1e-2):
         for ns in (None, 4):
             fl = FlexiblePlant(ns, epsilon=eps)
-            xf = fl.initial_state(pose, vel, P)
+            xf, _ = fl.initial_state(pose, vel, P)
             tr = _time(lambda: rig.step(xr, tq, d, P, DT), nb, reps)
             tf = _time(lambda fl=fl, xf=xf: fl.step(xf, tq, d, P, DT), nb, reps)
             tr = min(tr, _time(lambda: rig.step(xr, tq, d, P, DT), nb, reps))
-            print(f"{eps:8.0e} {fl.substeps(P):8d} {tr * 1e6:9.1f} {tf * 1e6:9.1f} {tf / tr:6.2f}")
+            print(
+                f"{eps:8.0e} {fl.n_substeps(P):8d} {tr * 1e6:9.1f} {tf * 1e6:9.1f} {tf / tr:6.2f}"
+            )
 
 
 def radau_speedup(quick: bool) -> None:
@@ -108,7 +119,7 @@ def radau_speedup(quick: bool) -> None:
         fp = FlexibleParams(epsilon=eps)
         s0 = fx.initial_state([0, 0, 0], [0, 0], P)[0]
         t0 = time.perf_counter()
-        ref, _ = fx.reference_solution(s0, tau, P, fp, DT)
+        ref, _ = flexible_reference_solution(s0, tau, P, fp, DT)
         t_ref = time.perf_counter() - t0
         s_ref = np.stack(fx.slip_velocities(*(ref[:, k] for k in range(5, 10)), P), 1)
         for ns in (None, 4):
@@ -118,7 +129,7 @@ def radau_speedup(quick: bool) -> None:
                 s = tuple(float(c) for c in s0)
                 out = [s]
                 for k in range(tau.shape[0]):
-                    s = fl.step_scalar(s, (tau[k, 0], tau[k, 1]), (0.0, 0.0), P, DT)
+                    s, _ = fl.step_scalar(s, (tau[k, 0], tau[k, 1]), (0.0, 0.0), P, DT)
                     out.append(s)
                 return np.array(out)
 
@@ -129,7 +140,7 @@ def radau_speedup(quick: bool) -> None:
             mask = np.abs(s_ref) > 1e-6
             rel = np.max(np.abs(s_got - s_ref)[mask] / np.abs(s_ref)[mask]) * 100
             print(
-                f"{eps:8.0e} {fl.substeps(P):8d} {t_ref:8.2f} {t_f:8.4f} {t_ref / t_f:9.0f} "
+                f"{eps:8.0e} {fl.n_substeps(P):8d} {t_ref:8.2f} {t_f:8.4f} {t_ref / t_f:9.0f} "
                 f"{pos:10.2e} {rel:10.2f}"
             )
 

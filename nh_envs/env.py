@@ -603,9 +603,6 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
         self.plant = self._make_plant()
-        restore = getattr(self.plant, "restore", None)
-        if restore is not None and self._episode is not None:
-            restore(np.array([self._s]), self.true_robot)
 
     # -- Gymnasium API ------------------------------------------------------------
     def reset(
@@ -632,12 +629,12 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         self._episode = ep
         self.nominal_robot, self.true_robot = ep.nominal, ep.robot
         self._dist = ep.disturbance
-        self._s = tuple(
-            float(c)
-            for c in self.plant.initial_state(
-                np.array([ep.pose]), np.array([ep.velocity]), ep.robot
-            )[0]
+        states, events = self.plant.initial_state(
+            np.array([ep.pose]), np.array([ep.velocity]), ep.robot
         )
+        self._s = tuple(float(c) for c in states[0])
+        has_collision = "collision" in self.plant.event_names
+        self._collision = bool(events["collision"][0]) if has_collision else None
         self._t = 0.0
         self._k = 0
         self._mem = task.new_memory(ep.pose[0], ep.pose[1])
@@ -674,7 +671,7 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         lim = robot.torque_limit
         torque = (act[0] * lim, act[1] * lim)
         d = self._dist(self._t) if self._dist is not None else (0.0, 0.0)
-        s_new = self.plant.step_scalar(self._s, torque, d, robot, self.config.dt)
+        s_new, events = self.plant.step_scalar(self._s, torque, d, robot, self.config.dt)
         self._k += 1
         if not all(map(math.isfinite, s_new)):
             info = {
@@ -685,6 +682,8 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             self._prev_action = (a_r, a_l)
             return self._last_obs.copy(), 0.0, True, False, info
         self._s = s_new
+        if "collision" in self.plant.event_names:
+            self._collision = bool(events["collision"])
         self._t = self._k * self.config.dt
         self._torque = torque
         pa = self._prev_action
@@ -748,9 +747,8 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             "heading_error": self._true_errors[1],
             "numerical_failure": False,
         }
-        collision = getattr(self.plant, "last_collision", None)
-        if collision is not None:
-            info["collision"] = bool(collision[0])
+        if self._collision is not None:
+            info["collision"] = self._collision
         return obs, info
 
     # -- conveniences -----------------------------------------------------------------

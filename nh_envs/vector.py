@@ -130,23 +130,15 @@ class NonholonomicVectorEnv(VectorEnv):
             self._mem[i] = mem[0] if mem else 0.0
         poses = np.array([self._episodes[i].pose for i in rows])
         vels = np.array([self._episodes[i].velocity for i in rows])
-        self._state[rows] = self.plant.initial_state(poses, vels, robot)
-        flags = getattr(self.plant, "last_collision", None)
-        if flags is not None:
+        states, events = self.plant.initial_state(poses, vels, robot)
+        self._state[rows] = states
+        if "collision" in self.plant.event_names:  # the start overlap of each row set
             if self._collision is None:
                 self._collision = np.zeros(self.num_envs, dtype=bool)
-            flags = np.asarray(flags, dtype=bool).reshape(-1)
-            # the plant flags a start overlap when it places the whole batch; an autoreset
-            # row starts without contact (the presets' starts never overlap, tested)
-            self._collision[rows] = flags if flags.shape[0] == len(rows) else False
+            self._collision[rows] = events["collision"]
         self._k[rows] = 0
         self._prev_action[rows] = 0.0
         self._torque[rows] = 0.0
-
-    def _plant_collision(self, n: int) -> np.ndarray | None:
-        """The plant's ``last_collision`` after a batched step, as an ``(n,)`` bool array."""
-        c = getattr(self.plant, "last_collision", None)
-        return None if c is None else np.asarray(c, dtype=bool).reshape(n).copy()
 
     # -- step -------------------------------------------------------------------------
     def step(
@@ -184,8 +176,9 @@ class NonholonomicVectorEnv(VectorEnv):
             )
         else:
             dist = np.zeros((n, 2))
-        new_state = self.plant.step(self._state, torque, dist, robot, cfg.dt)
-        self._collision = self._plant_collision(n)
+        new_state, events = self.plant.step(self._state, torque, dist, robot, cfg.dt)
+        if "collision" in self.plant.event_names:
+            self._collision = np.array(events["collision"], dtype=bool)
         finite = self.plant.is_finite(new_state)
         failed = active & ~finite
         ok = active & finite

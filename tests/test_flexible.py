@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from oracles import flexible_reference_solution
 
 from nh_envs.dynamics import flexible as fx
 from nh_envs.dynamics import rigid
@@ -49,11 +50,11 @@ def torque_profile(p=P3DX, duration: float = 10.0, scale: float = 1.0) -> np.nda
 
 
 def run(plant, tau: np.ndarray, p=P3DX, pose=(0.0, 0.0, 0.0), vel=(0.0, 0.0)) -> np.ndarray:
-    s = plant.initial_state(np.array([pose]), np.array([vel]), p)
+    s, _ = plant.initial_state(np.array([pose]), np.array([vel]), p)
     out = [s[0]]
     zero = np.zeros((1, 2))
     for k in range(tau.shape[0]):
-        s = plant.step(s, tau[k : k + 1], zero, p, DT)
+        s, _ = plant.step(s, tau[k : k + 1], zero, p, DT)
         out.append(s[0])
     return np.array(out)
 
@@ -68,7 +69,8 @@ def accuracy(
     """Max position error [m] and per-slip-component max relative error where
     ``|σ_ref| > max(1e-6, floor_rel × peak |σ_ref|)``."""
     fp = FlexibleParams(epsilon=eps)
-    ref, _ = fx.reference_solution(fx.initial_state([0, 0, 0], [0, 0], P3DX)[0], tau, P3DX, fp, DT)
+    s0 = fx.initial_state([0, 0, 0], [0, 0], P3DX)[0]
+    ref, _ = flexible_reference_solution(s0, tau, P3DX, fp, DT)
     got = run(FlexiblePlant(n_substeps=n_sub, epsilon=eps), tau)
     pos = float(np.max(np.hypot(*(got[:, :2] - ref[:, :2]).T)))
     s_ref, s_got = slips(ref), slips(got)
@@ -178,7 +180,7 @@ def test_energy_balance_and_dissipation() -> None:
     fp = FlexibleParams(epsilon=1e-2)
     dt = 0.002
     plant = FlexiblePlant(epsilon=1e-2)
-    s = plant.initial_state(np.zeros((1, 3)), np.array([[0.3, 0.2]]), p)
+    s, _ = plant.initial_state(np.zeros((1, 3)), np.array([[0.3, 0.2]]), p)
     ke = []
     power = []
     dissip = []
@@ -188,7 +190,7 @@ def test_energy_balance_and_dissipation() -> None:
         z = s[0]
         wheel, fric, contact, _ = fx.power_balance(*z[5:], *tau[k], p, fp)
         ke.append(fx.kinetic_energy(*z[5:], p))
-        s_new = plant.step(s, tau[k : k + 1], np.zeros((1, 2)), p, dt)
+        s_new, _ = plant.step(s, tau[k : k + 1], np.zeros((1, 2)), p, dt)
         z1 = s_new[0]
         wheel1, fric1, contact1, _ = fx.power_balance(*z1[5:], *tau[k], p, fp)
         power.append(0.5 * dt * ((wheel - fric - contact) + (wheel1 - fric1 - contact1)))
@@ -298,15 +300,15 @@ def test_batched_rowwise_and_scalar_agree(grip: float | None) -> None:
     rng = np.random.default_rng(7)
     n = len(robots)
     plant = FlexiblePlant(epsilon=1e-3, grip=grip)
-    s = plant.initial_state(rng.normal(size=(n, 3)), rng.normal(size=(n, 2)), bp)
+    s, _ = plant.initial_state(rng.normal(size=(n, 3)), rng.normal(size=(n, 2)), bp)
     for _ in range(20):
         tau = rng.uniform(-1, 1, size=(n, 2)) * bp.torque_limit[:, None]
         d = rng.normal(size=(n, 2)) * 0.1
-        s_new = plant.step(s, tau, d, bp, DT)
+        s_new, _ = plant.step(s, tau, d, bp, DT)
         for i, p in enumerate(robots):
-            row = plant.step(s[i : i + 1], tau[i : i + 1], d[i : i + 1], p, DT)
+            row, _ = plant.step(s[i : i + 1], tau[i : i + 1], d[i : i + 1], p, DT)
             np.testing.assert_allclose(row[0], s_new[i], rtol=1e-10, atol=1e-12)
-            sc = plant.step_scalar(tuple(map(float, s[i])), tuple(tau[i]), tuple(d[i]), p, DT)
+            sc, _ = plant.step_scalar(tuple(map(float, s[i])), tuple(tau[i]), tuple(d[i]), p, DT)
             np.testing.assert_allclose(np.array(sc), s_new[i], rtol=1e-10, atol=1e-12)
             obs = plant.observe(s_new[i : i + 1], p)
             osc = plant.observe_scalar(tuple(map(float, s_new[i])), p)
@@ -332,7 +334,7 @@ def test_params_validation_and_registry() -> None:
     assert FlexiblePlant.options == {"epsilon": 3e-5, "grip": None, "delta": 0.01}
     with pytest.raises(TypeError):
         make_plant("flexible", stiffness=3.0)
-    s = plant.initial_state(np.array([[1.0, 2.0, 0.3]]), np.array([[0.5, 0.2]]), P3DX)
+    s, _ = plant.initial_state(np.array([[1.0, 2.0, 0.3]]), np.array([[0.5, 0.2]]), P3DX)
     assert s.shape == (1, fx.STATE_DIM)
     obs = plant.observe(s, P3DX)
     np.testing.assert_allclose(obs["velocity"], [[0.5, 0.2]])

@@ -1,4 +1,4 @@
-"""The pymunk plant (models.md "Pymunk plant"): cross-checks against the analytic plants with
+"""The pymunk plant (docs/models.md "Pymunk plant"): cross-checks against the analytic plants with
 numbers, walls and obstacles, collisions in the env, determinism and pickling in contact."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import nh_envs  # noqa: F401  (registers the ids)
-from nh_envs.dynamics import make_plant, rigid
+from nh_envs.dynamics import flexible, make_plant, rigid
 from nh_envs.env import NonholonomicEnv
 from nh_envs.params import get_robot, stack_params
 from nh_envs.registration import ENV_IDS
@@ -35,12 +35,12 @@ def _profile(robot, t):
 
 
 def _open_loop(plant, robot, seconds, torque, disturbance=None, pose=(0.0, 0.0, 0.3), v0=0.5):
-    s = tuple(plant.initial_state(np.array([pose]), np.array([[v0, 0.0]]), robot)[0])
+    s = tuple(plant.initial_state(np.array([pose]), np.array([[v0, 0.0]]), robot)[0][0])
     out = [s]
     for k in range(int(round(seconds / DT))):
         t = k * DT
         d = (0.0, 0.0) if disturbance is None else disturbance(t)
-        s = plant.step_scalar(s, torque(t), d, robot, DT)
+        s, _ = plant.step_scalar(s, torque(t), d, robot, DT)
         out.append(s)
     return np.array(out)
 
@@ -178,11 +178,6 @@ def test_low_grip_sharp_turn_skids_where_rigid_cannot():
 
 
 def test_flexible_plant_with_grip_skids_alike():
-    flexible = pytest.importorskip(
-        "nh_envs.dynamics.flexible",
-        reason="the flexible plant (nh_envs/dynamics/flexible.py) "
-        "is absent: the pymunk-vs-flexible skid comparison needs it",
-    )
     lo, lo_obs = _sharp_turn(make_plant("pymunk", grip=_LOW_GRIP))
     fx, fx_obs = _sharp_turn(flexible.FlexiblePlant(epsilon=1e-3, grip=_LOW_GRIP))
     fx_hi, fx_hi_obs = _sharp_turn(flexible.FlexiblePlant(epsilon=1e-3, grip=1.0))
@@ -199,12 +194,13 @@ def test_flexible_plant_with_grip_skids_alike():
 # -- cross-check 3: walls and obstacles ---------------------------------------------------------
 def _drive(plant, pose, steps, torque=(1.0, 1.0)):
     lim = P3DX.torque_limit
-    s = tuple(plant.initial_state(np.array([pose]), np.zeros((1, 2)), P3DX)[0])
-    traj, flags = [s], [bool(plant.last_collision[0])]
+    states, events = plant.initial_state(np.array([pose]), np.zeros((1, 2)), P3DX)
+    s = tuple(states[0])
+    traj, flags = [s], [bool(events["collision"][0])]
     for _ in range(steps):
-        s = plant.step_scalar(s, (torque[0] * lim, torque[1] * lim), (0.0, 0.0), P3DX, DT)
+        s, ev = plant.step_scalar(s, (torque[0] * lim, torque[1] * lim), (0.0, 0.0), P3DX, DT)
         traj.append(s)
-        flags.append(bool(plant.last_collision[0]))
+        flags.append(ev["collision"])
     return np.array(traj), np.array(flags)
 
 
@@ -248,6 +244,32 @@ def test_start_overlap_is_reported_at_reset():
     assert info["collision"] is False
 
 
+def test_start_overlap_flags_do_not_depend_on_the_batch():
+    """initial_state reports each row's own start overlap, whatever its index in the batch
+    (the vector env sets a subset of rows at autoreset), and the vector env reports it."""
+    obst = [{"type": "circle", "center": [0.3, 0.0], "radius": 0.1}]
+    plant = make_plant("pymunk", obstacles=obst)
+    assert PymunkPlant.event_names == ("collision",)
+    assert plant.n_substeps(P3DX) == DEFAULT_SUBSTEPS
+    assert make_plant("pymunk", n_substeps=4).n_substeps(P3DX) == 4
+    poses = np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.5, 1.5, 0.0]])
+    _, events = plant.initial_state(poses, np.zeros((3, 2)), P3DX)
+    assert events["collision"].tolist() == [False, True, False]
+    for i in (2, 1, 0):
+        _, ev = plant.initial_state(poses[i : i + 1], np.zeros((1, 2)), P3DX)
+        assert ev["collision"].tolist() == [events["collision"][i]]
+    venv = gym.make_vec(
+        "nh_envs/Parking-v0",
+        num_envs=2,
+        vectorization_mode="vector_entry_point",
+        plant="pymunk",
+        obstacles=obst,
+    )
+    _, info = venv.reset(seed=0, options={"pose": (0.0, 0.0, 0.0)})
+    assert info["collision"].tolist() == [True, True]
+    venv.close()
+
+
 def test_collision_terminates_parking_and_optionally_tracking():
     kw = {"plant": "pymunk", "arena": 1.0, "duration": 5.0}
     for task, terminates in (("parking", True), ("tracking", False)):
@@ -280,8 +302,8 @@ def test_parking_obstacles_starts_are_clear():
             if x == y == 0.0:
                 continue
             for th in np.linspace(0, math.pi, 13):
-                plant.initial_state(np.array([[x, y, th]]), np.zeros((1, 2)), P3DX)
-                assert not plant.last_collision[0], (x, y, th)
+                _, events = plant.initial_state(np.array([[x, y, th]]), np.zeros((1, 2)), P3DX)
+                assert not events["collision"][0], (x, y, th)
     kw = ENV_IDS["nh_envs/ParkingObstacles-v0"]
     assert kw["plant"] == "pymunk" and len(kw["obstacles"]) == 8
 
@@ -319,7 +341,7 @@ def test_batched_step_equals_scalar_rows_and_fallback_api():
     n = 4
     plant = make_plant("pymunk", arena=1.5)
     pose = np.column_stack([rng.uniform(-1, 1, (n, 2)), rng.uniform(-3, 3, n)])
-    state = plant.initial_state(pose, rng.uniform(-0.5, 0.5, (n, 2)), P3DX)
+    state, _ = plant.initial_state(pose, rng.uniform(-0.5, 0.5, (n, 2)), P3DX)
     robots = stack_params([P3DX, P3DX.scaled(mass=1.5), P3DX, P3DX.scaled(inertia=0.8)])
     singles = [make_plant("pymunk", arena=1.5) for _ in range(n)]
     public = make_plant("pymunk", arena=1.5)
@@ -328,17 +350,17 @@ def test_batched_step_equals_scalar_rows_and_fallback_api():
     prow = tuple(state[0])
     for _ in range(40):
         tau = rng.uniform(-1, 1, (n, 2)) * P3DX.torque_limit
-        new = plant.step(state, tau, np.zeros((n, 2)), robots, DT)
+        new, events = plant.step(state, tau, np.zeros((n, 2)), robots, DT)
         for i in range(n):
             ri = robots.mass[i], robots.inertia[i]
             r_i = P3DX.replace(mass=float(ri[0]), inertia=float(ri[1]))
-            rows[i] = singles[i].step_scalar(rows[i], tuple(tau[i]), (0.0, 0.0), r_i, DT)
+            rows[i], ev = singles[i].step_scalar(rows[i], tuple(tau[i]), (0.0, 0.0), r_i, DT)
             np.testing.assert_array_equal(new[i], rows[i])
-            assert plant.last_collision[i] == singles[i].last_collision[0]
-        prow = public.step_scalar(prow, tuple(tau[0]), (0.0, 0.0), P3DX, DT)
+            assert events["collision"][i] == ev["collision"]
+        prow, _ = public.step_scalar(prow, tuple(tau[0]), (0.0, 0.0), P3DX, DT)
         np.testing.assert_array_equal(prow, rows[0])
         state = new
-    assert plant.last_collision.shape == (n,)
+    assert events["collision"].shape == (n,)
 
 
 def test_vector_env_equals_single_envs_through_collisions():
@@ -386,9 +408,9 @@ def test_determinism_and_pickle_while_in_contact():
     # the plant is a function of the state: the same state stepped twice, in contact
     plant, u = env.unwrapped.plant, env.unwrapped
     s = u.state
-    a = plant.step_scalar(s, (3.0, 2.0), (0.0, 0.0), u.true_robot, DT)
+    a, _ = plant.step_scalar(s, (3.0, 2.0), (0.0, 0.0), u.true_robot, DT)
     plant.step_scalar(a, (-3.0, 3.0), (0.0, 0.0), u.true_robot, DT)
-    b = plant.step_scalar(s, (3.0, 2.0), (0.0, 0.0), u.true_robot, DT)
+    b, _ = plant.step_scalar(s, (3.0, 2.0), (0.0, 0.0), u.true_robot, DT)
     assert a == b
     pickle.loads(pickle.dumps(plant))  # the plant alone pickles too (spaces rebuilt)
 

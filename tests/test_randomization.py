@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import nh_envs  # noqa: F401
-from nh_envs.dynamics import PLANTS
 from nh_envs.randomization import HELD_OUT_SPLINE_SEEDS, Randomization
 from nh_envs.references import Circle, FigureEight, Lemniscate, RandomSpline
 
@@ -156,7 +155,6 @@ def test_parking_randomizes_the_robot_only():
         env.reset()
 
 
-@pytest.mark.skipif("flexible" not in PLANTS, reason="the flexible plant is not registered yet")
 def test_flexible_plant_options_are_drawn_log_uniformly_and_the_plant_is_rebuilt():
     env = gym.make(
         "nh_envs/Tracking-v0",

@@ -13,7 +13,6 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import nh_envs  # noqa: E402, F401
-from nh_envs.dynamics import PLANTS  # noqa: E402
 from nh_envs.render import SIZE, Renderer  # noqa: E402
 
 
@@ -48,7 +47,6 @@ def test_human_mode_on_the_dummy_driver():
     env.close()
 
 
-@pytest.mark.skipif("flexible" not in PLANTS, reason="flexible plant not registered")
 def test_slip_arrow_on_the_flexible_plant():
     env = gym.make(
         "nh_envs/Tracking-v0", render_mode="rgb_array", plant="flexible", epsilon=1e-2, duration=2.0

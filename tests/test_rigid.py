@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.integrate import solve_ivp
+from oracles import rigid_reference_solution
 
 from nh_envs.dynamics import rigid
 from nh_envs.dynamics.plant import RigidPlant, make_plant
@@ -47,7 +47,7 @@ def test_invalid_params_name_the_field(field, value):
 def test_presets_and_lookup():
     assert set(PRESETS) >= {"fierro_lewis", "dong_xu", "pioneer_p3dx", "pioneer_p3at"}
     assert get_robot("dong_xu") is PRESETS["dong_xu"]
-    # 001 §5.1 gives I = 5 about P0: I_G + m a^2 = 5
+    # Fierro & Lewis (1997), §5.1 gives I = 5 about P0: I_G + m a^2 = 5
     assert FL.inertia + FL.mass * FL.com_offset**2 == pytest.approx(5.0)
     with pytest.raises(ValueError, match="unknown robot preset"):
         get_robot("nope")
@@ -60,7 +60,7 @@ def test_presets_and_lookup():
 # -- closed-form cases ----------------------------------------------------------------------
 @pytest.mark.parametrize("robot", ["pioneer_p3dx", "fierro_lewis", "dong_xu"])
 def test_straight_line_equal_torques(robot):
-    """Equal torques from rest: a straight line with v̇ = 2τ/(r m̄) (models.md invariant)."""
+    """Equal torques from rest: a straight line with v̇ = 2τ/(r m̄) (docs/models.md invariant)."""
     p = PRESETS[robot]
     tau = 0.5 * p.torque_limit
     s = _state()
@@ -132,15 +132,15 @@ def test_batched_equals_row_by_row_and_scalar(data):
     tau = np.c_[arr[:, 0] * 10, arr[:, 1] * 10]
     plant = RigidPlant()
     zero = np.zeros_like(tau)
-    batched = plant.step(s, tau, zero, p, 0.02)
+    batched, _ = plant.step(s, tau, zero, p, 0.02)
     for i in range(len(arr)):
-        row = plant.step(s[i : i + 1], tau[i : i + 1], zero[i : i + 1], p, 0.02)
+        row, _ = plant.step(s[i : i + 1], tau[i : i + 1], zero[i : i + 1], p, 0.02)
         np.testing.assert_array_equal(row, batched[i : i + 1])
-        sc = plant.step_scalar(tuple(s[i]), tuple(tau[i]), (0.0, 0.0), p, 0.02)
+        sc, _ = plant.step_scalar(tuple(s[i]), tuple(tau[i]), (0.0, 0.0), p, 0.02)
         np.testing.assert_allclose(sc, batched[i], rtol=1e-12, atol=1e-14)
     # batched parameters (one robot per row) give the same rows
     bp = stack_params([p] * len(arr))
-    np.testing.assert_allclose(plant.step(s, tau, zero, bp, 0.02), batched, rtol=1e-14)
+    np.testing.assert_allclose(plant.step(s, tau, zero, bp, 0.02)[0], batched, rtol=1e-14)
 
 
 @settings(max_examples=20, deadline=None)
@@ -183,25 +183,17 @@ def open_loop_torque(k: int, dt: float, lim: float) -> tuple[float, float]:
     ],
 )
 def test_matches_radau(robot, coulomb, n_sub):
-    """10 s of open-loop torque against solve_ivp(Radau, rtol=1e-10): ≤ 1e-6 m (models.md)."""
+    """10 s of open-loop torque against solve_ivp(Radau, rtol=1e-10): ≤ 1e-6 m (docs/models.md)."""
     p = get_robot(robot).replace(viscous_friction=0.02, coulomb_friction=coulomb)
     dt, steps = 0.02, 500
     plant = make_plant("rigid", n_substeps=n_sub)
-    s = plant.initial_state(np.zeros((1, 3)), np.zeros((1, 2)), p)
-    y = s[0].copy()
+    s, _ = plant.initial_state(np.zeros((1, 3)), np.zeros((1, 2)), p)
+    torques = np.array([open_loop_torque(k, dt, min(p.torque_limit, 3.0)) for k in range(steps)])
+    ref, _ = rigid_reference_solution(s[0], torques, p, dt, rtol=1e-10, atol=1e-12)
     worst = 0.0
     for k in range(steps):
-        tau = open_loop_torque(k, dt, min(p.torque_limit, 3.0))
-        s = plant.step(s, np.array([tau]), np.zeros((1, 2)), p, dt)
-        sol = solve_ivp(
-            lambda _t, z, tau=tau: rigid.derivatives(*z, *tau, 0.0, 0.0, p, np),
-            (0.0, dt),
-            y,
-            method="Radau",
-            rtol=1e-10,
-            atol=1e-12,
-        )
-        y = sol.y[:, -1]
+        s, _ = plant.step(s, torques[k : k + 1], np.zeros((1, 2)), p, dt)
+        y = ref[k + 1]
         worst = max(worst, math.hypot(s[0, 0] - y[0], s[0, 1] - y[1]))
     assert worst <= 1e-6, worst
     assert math.hypot(y[0], y[1]) > 1.0  # the profile really drove somewhere
@@ -221,3 +213,29 @@ def test_robotparams_is_frozen_and_slotted():
         P3DX.mass = 3.0  # type: ignore[misc]
     assert not hasattr(P3DX, "__dict__")
     assert isinstance(P3DX, RobotParams)
+
+
+def test_plant_contract_events_substeps_and_saturation():
+    """The plant contract (nh_envs.dynamics.plant): no events on the analytic plants (the one
+    shared empty mapping), the substep policy and its override, torques saturated once."""
+    from nh_envs.dynamics.plant import NO_EVENTS
+
+    p = P3DX
+    big, lim = np.full((2, 2), 1e3), np.full((2, 2), p.torque_limit)
+    for name in ("rigid", "flexible"):
+        plant = make_plant(name)
+        assert plant.event_names == () and plant.fixed_substeps is None
+        s, ev = plant.initial_state(np.zeros((2, 3)), np.ones((2, 2)), p)
+        assert ev is NO_EVENTS
+        s1, ev = plant.step(s, big, np.zeros((2, 2)), p, 0.02)
+        assert ev is NO_EVENTS
+        np.testing.assert_array_equal(s1, plant.step(s, lim, np.zeros((2, 2)), p, 0.02)[0])
+        sc, ev = plant.step_scalar(tuple(s[0]), (1e3, 1e3), (0.0, 0.0), p, 0.02)
+        assert ev is NO_EVENTS
+        np.testing.assert_allclose(sc, s1[0], rtol=1e-12, atol=1e-14)
+        fixed = make_plant(name, n_substeps=3)
+        assert fixed.fixed_substeps == 3 and fixed.n_substeps(p) == 3
+    coulomb = p.replace(coulomb_friction=0.05)
+    assert RigidPlant().n_substeps(p) == 1 and RigidPlant().n_substeps(coulomb) == 8
+    assert RigidPlant().n_substeps(stack_params([p, coulomb])) == 8
+    assert make_plant("flexible").n_substeps(p) == 2

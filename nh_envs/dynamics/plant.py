@@ -1,14 +1,43 @@
-"""The plant protocol and the registry of plants by name (``plant="rigid"`` ...).
+"""The plant contract and the registry of plants by name (``plant="rigid"`` ...).
 
-A plant is a state layout plus ``step(state, torque, disturbance, robot, dt)`` on batched
-arrays of shape ``(N, state_dim)``. Every plant shares the layout of the first five
-components, ``(x, y, θ, φR, φL)``: pose of the axle midpoint and wheel angles. The
-velocity part is the plant's own (rigid: ``(v, ω)``; flexible: ``(u, w, ω, ΩR, ΩL)``), read
-through :meth:`Plant.observe`.
+A plant is a state layout and a pure step: the new state is a function of
+``(state, torque, disturbance, robot, dt)`` alone (and of the plant's options). A plant may
+keep *caches* (the pymunk plant keeps one engine world per row), but nothing a step reads from
+them may change its numbers: there is no hidden dynamic state, so a state array can be copied,
+stepped twice or pickled freely.
 
-``robot`` is a :class:`~nh_envs.params.RobotParams` (the same robot on every row) or a
-:class:`~nh_envs.params.BatchedRobotParams` (one robot per row); it is the plant's *true*
-robot. Torques are saturated inside ``step``.
+State
+    Batched arrays of shape ``(N, state_dim)``. Every plant shares the layout of the first five
+    components, ``(x, y, θ, φR, φL)``: pose of the axle midpoint P0 [m, m, rad] and wheel
+    angles [rad]. The velocity part is the plant's own (rigid: ``(v, ω)``; flexible:
+    ``(u, w, ω, ΩR, ΩL)``; pymunk: ``(u, w, ω)``), read through :meth:`Plant.observe`.
+Input
+    ``torque (N, 2)`` = (τR, τL) [N m], saturated at ``±torque_limit`` by :meth:`Plant.step`
+    (once, for every plant); ``disturbance (N, 2)`` = (d_v, d_ω) [N, N m]; both held over the
+    control period ``dt`` [s] (zero-order hold).
+Parameters
+    ``robot``: a :class:`~nh_envs.params.RobotParams` (the same robot on every row) or a
+    :class:`~nh_envs.params.BatchedRobotParams` (one robot per row), the plant's *true* robot;
+    the plant's own options (``n_substeps`` and :attr:`Plant.options`).
+
+The contract
+    * ``initial_state(pose (N, 3), velocity (N, 2), robot) -> (state, events)``
+    * ``step(state, torque, disturbance, robot, dt) -> (state, events)``: saturates the
+      torques with :func:`rigid.saturate`, then calls the plant's :meth:`Plant._advance` with
+      ``n_sub = n_substeps(robot)``.
+    * ``step_scalar(s, torque, disturbance, robot, dt) -> (s, events)``: the same on one
+      tuple of floats (the single env's fast path): :func:`rigid.saturate_scalar`, then
+      :meth:`Plant._advance_scalar` (by default :meth:`Plant._advance` with N = 1).
+    * ``n_substeps(robot) -> int``: the substep policy, ``fixed_substeps`` when the user set
+      ``n_substeps=``.
+    * ``observe`` / ``observe_scalar`` / ``is_finite``: the measured quantities.
+
+    *Events* are discrete outcomes of a step, a mapping from the names in
+    :attr:`Plant.event_names` to ``(N,)`` bool arrays (batched) or bools (scalar). A plant
+    without events (rigid, flexible) returns the shared, read-only :data:`NO_EVENTS`, so the
+    fast path allocates nothing; the pymunk plant returns ``{"collision": ...}`` (the chassis
+    touched a wall or an obstacle during the step; after ``initial_state``, the start pose
+    overlaps one).
 """
 
 from __future__ import annotations
@@ -16,23 +45,50 @@ from __future__ import annotations
 import importlib
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from types import MappingProxyType
 from typing import Any, ClassVar
 
 import numpy as np
 
+from ..validation import integer
 from . import rigid
 
-__all__ = ["Plant", "RigidPlant", "PLANTS", "make_plant", "register_plant"]
+__all__ = [
+    "NO_EVENTS",
+    "Events",
+    "ScalarEvents",
+    "Plant",
+    "RigidPlant",
+    "PLANTS",
+    "make_plant",
+    "register_plant",
+]
+
+#: a batched step's events: name -> ``(N,)`` bool array
+Events = Mapping[str, np.ndarray]
+#: a scalar step's events: name -> bool
+ScalarEvents = Mapping[str, bool]
+#: the events of a plant that has none: one shared, read-only empty mapping
+NO_EVENTS: Mapping[str, Any] = MappingProxyType({})
 
 
 class Plant(ABC):
-    """Base class of the plants. Subclasses are stateless apart from their options."""
+    """Base class of the plants: the contract of the module docstring.
+
+    Subclasses define :attr:`name`, :attr:`state_dim`, :attr:`options` (and
+    :attr:`event_names` if they report events) and implement :meth:`n_substeps`,
+    :meth:`initial_state`, :meth:`_advance` and :meth:`observe`; :meth:`_advance_scalar` and
+    :meth:`observe_scalar` may be overridden for speed. Apart from their options (and caches)
+    plants are stateless.
+    """
 
     name: ClassVar[str]
     state_dim: ClassVar[int]
     #: keyword options the plant accepts (beyond ``n_substeps``), with their defaults
     options: ClassVar[dict[str, Any]] = {}
+    #: the keys of the events :meth:`step` and :meth:`initial_state` return
+    event_names: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, n_substeps: int | None = None, **options: Any) -> None:
         unknown = sorted(set(options) - set(self.options))
@@ -41,29 +97,54 @@ class Plant(ABC):
                 f"plant {self.name!r} got unknown option(s) {unknown}; "
                 f"it accepts {sorted(self.options) + ['n_substeps']}"
             )
-        if n_substeps is not None and (
-            not isinstance(n_substeps, (int, np.integer)) or n_substeps < 1
-        ):
-            raise ValueError(f"n_substeps must be an integer >= 1 or None, got {n_substeps!r}")
-        #: substeps per control period; None lets the plant choose (:meth:`substeps`)
-        self.n_substeps: int | None = None if n_substeps is None else int(n_substeps)
+        #: substeps per control period set by the user; None lets :meth:`n_substeps` choose
+        self.fixed_substeps: int | None = (
+            None if n_substeps is None else integer("n_substeps", n_substeps, lo=1)
+        )
         self.config = {**self.options, **options}
+
+    @abstractmethod
+    def n_substeps(self, robot: Any) -> int:
+        """Substeps per control period: :attr:`fixed_substeps` if set, else the plant's policy."""
 
     # -- batched API --------------------------------------------------------------
     @abstractmethod
-    def initial_state(self, pose: np.ndarray, velocity: np.ndarray, robot: Any) -> np.ndarray:
-        """State rows from poses ``(N, 3)`` and body velocities ``(N, 2)`` = (v, ω)."""
+    def initial_state(
+        self, pose: np.ndarray, velocity: np.ndarray, robot: Any
+    ) -> tuple[np.ndarray, Events]:
+        """State rows from poses ``(N, 3)`` and body velocities ``(N, 2)`` = (v, ω), and the
+        events of the start (each row on its own: no dependence on a bigger batch)."""
 
-    @abstractmethod
     def step(
         self, state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, robot: Any, dt: float
-    ) -> np.ndarray:
-        """Advance ``(N, state_dim)`` by ``dt`` with torques ``(N, 2)`` held (saturated here)."""
+    ) -> tuple[np.ndarray, Events]:
+        """Advance ``(N, state_dim)`` by ``dt`` with torques ``(N, 2)`` (saturated here) and
+        disturbances ``(N, 2)`` held; returns the new state and the step's events."""
+        state = np.asarray(state, dtype=float)
+        tau = rigid.saturate(np.asarray(torque, dtype=float), robot)
+        d = np.zeros_like(tau) if disturbance is None else np.asarray(disturbance, dtype=float)
+        return self._advance(state, tau, d, robot, dt, self.n_substeps(robot))
+
+    @abstractmethod
+    def _advance(
+        self,
+        state: np.ndarray,
+        tau: np.ndarray,
+        disturbance: np.ndarray,
+        robot: Any,
+        dt: float,
+        n_sub: int,
+    ) -> tuple[np.ndarray, Events]:
+        """:meth:`step` with the torques already saturated, in ``n_sub`` substeps."""
 
     @abstractmethod
     def observe(self, state: np.ndarray, robot: Any) -> dict[str, np.ndarray]:
         """Measured quantities: ``velocity (N,2)`` = (v, ω) of P0, ``wheel_speeds (N,2)``,
         ``slip (N,3)`` = (w, sR, sL) slip velocities [m/s] (zero on the rigid plant)."""
+
+    def is_finite(self, state: np.ndarray) -> np.ndarray:
+        """Rows whose state is finite (a numerical failure ends the episode)."""
+        return np.all(np.isfinite(state), axis=-1)
 
     # -- scalar fast path (single env) --------------------------------------------
     def step_scalar(
@@ -73,19 +154,37 @@ class Plant(ABC):
         disturbance: tuple[float, float],
         robot: Any,
         dt: float,
-    ) -> tuple[float, ...]:
-        """One env's step on a tuple of floats. Default: the batched step with N = 1."""
-        out = self.step(np.array([s]), np.array([torque]), np.array([disturbance]), robot, dt)
-        return tuple(float(c) for c in out[0])
+    ) -> tuple[tuple[float, ...], ScalarEvents]:
+        """One env's :meth:`step` on a tuple of floats (``robot`` a ``RobotParams``)."""
+        tau_r, tau_l = rigid.saturate_scalar(torque, robot)
+        return self._advance_scalar(s, tau_r, tau_l, disturbance, robot, dt, self.n_substeps(robot))
+
+    def _advance_scalar(
+        self,
+        s: tuple[float, ...],
+        tau_r: float,
+        tau_l: float,
+        disturbance: tuple[float, float],
+        robot: Any,
+        dt: float,
+        n_sub: int,
+    ) -> tuple[tuple[float, ...], ScalarEvents]:
+        """:meth:`step_scalar` with the torques saturated. Default: :meth:`_advance`, N = 1."""
+        out, events = self._advance(
+            np.array([s], dtype=float),
+            np.array([[tau_r, tau_l]], dtype=float),
+            np.array([disturbance], dtype=float),
+            robot,
+            dt,
+            n_sub,
+        )
+        flags = {k: bool(v[0]) for k, v in events.items()} if events else NO_EVENTS
+        return tuple(float(c) for c in out[0]), flags
 
     def observe_scalar(self, s: tuple[float, ...], robot: Any) -> tuple[float, ...]:
         """``(v, ω, ΩR, ΩL, slip_w, slip_R, slip_L)`` for one state tuple."""
         obs = self.observe(np.array([s]), robot)
         return (*obs["velocity"][0], *obs["wheel_speeds"][0], *obs["slip"][0])
-
-    def is_finite(self, state: np.ndarray) -> np.ndarray:
-        """Rows whose state is finite (a numerical failure ends the episode)."""
-        return np.all(np.isfinite(state), axis=-1)
 
 
 class RigidPlant(Plant):
@@ -101,18 +200,28 @@ class RigidPlant(Plant):
     state_dim = rigid.STATE_DIM
     options: ClassVar[dict[str, Any]] = {}
 
-    def substeps(self, robot: Any) -> int:
-        if self.n_substeps is not None:
-            return self.n_substeps
-        return 8 if np.any(np.asarray(robot.coulomb_friction) > 0) else 1
+    def n_substeps(self, robot: Any) -> int:
+        if self.fixed_substeps is not None:
+            return self.fixed_substeps
+        cc = robot.coulomb_friction
+        coulomb = bool(np.any(cc > 0)) if isinstance(cc, np.ndarray) else cc > 0
+        return 8 if coulomb else 1
 
-    def initial_state(self, pose: np.ndarray, velocity: np.ndarray, robot: Any) -> np.ndarray:
-        return rigid.initial_state(pose, velocity)
+    def initial_state(
+        self, pose: np.ndarray, velocity: np.ndarray, robot: Any
+    ) -> tuple[np.ndarray, Events]:
+        return rigid.initial_state(pose, velocity), NO_EVENTS
 
-    def step(
-        self, state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, robot: Any, dt: float
-    ) -> np.ndarray:
-        return rigid.step(state, torque, robot, dt, self.substeps(robot), disturbance)
+    def _advance(
+        self,
+        state: np.ndarray,
+        tau: np.ndarray,
+        disturbance: np.ndarray,
+        robot: Any,
+        dt: float,
+        n_sub: int,
+    ) -> tuple[np.ndarray, Events]:
+        return rigid.advance(state, tau, robot, dt, n_sub, disturbance), NO_EVENTS
 
     def observe(self, state: np.ndarray, robot: Any) -> dict[str, np.ndarray]:
         v, w = state[:, rigid.V], state[:, rigid.W]
@@ -123,19 +232,20 @@ class RigidPlant(Plant):
             "slip": np.zeros((state.shape[0], 3)),
         }
 
-    def step_scalar(
+    def _advance_scalar(
         self,
         s: tuple[float, ...],
-        torque: tuple[float, float],
+        tau_r: float,
+        tau_l: float,
         disturbance: tuple[float, float],
         robot: Any,
         dt: float,
-    ) -> tuple[float, ...]:
-        tr, tl = rigid.saturate_scalar(torque, robot)
-        n_sub = self.n_substeps or (8 if robot.coulomb_friction > 0 else 1)
-        return rigid.step_components(
-            s, tr, tl, disturbance[0], disturbance[1], robot, dt, n_sub, math
+        n_sub: int,
+    ) -> tuple[tuple[float, ...], ScalarEvents]:
+        out = rigid.step_components(
+            s, tau_r, tau_l, disturbance[0], disturbance[1], robot, dt, n_sub, math
         )
+        return out, NO_EVENTS
 
     def observe_scalar(self, s: tuple[float, ...], robot: Any) -> tuple[float, ...]:
         v, w = s[rigid.V], s[rigid.W]

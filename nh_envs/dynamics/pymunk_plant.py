@@ -14,15 +14,17 @@ Input
     ``τ = (τR, τL)`` wheel torques [N m], saturated at ``±torque_limit``; ``τ_d = (d_v, d_ω)``
     the generalised disturbance of the rigid plant (a force along the heading at P0 [N] and a
     yaw moment [N m]); both held over the control period.
-Options
-    ``grip`` µ_f (default 1.0, dry floor), ``obstacles`` (a JSON-able list of circles and
-    boxes, :func:`parse_obstacles`), ``arena`` (half-extent of the walled rectangle centred on
-    the origin [m]: one number or ``[half_width, half_height]``; default 100 m, which no
-    tracking reference of the suite reaches; ``math.inf`` for no walls), ``footprint``
-    (``[length, width]`` of the collision box centred on P0 [m]; default ``[2b, 2.2b]``: the
-    track plus 10 % for the tyres) and ``n_substeps`` (default :data:`DEFAULT_SUBSTEPS`).
+Parameters
+    The robot (:class:`~nh_envs.params.RobotParams` or ``BatchedRobotParams``: m, I_G, a, r,
+    b, I_w and the shaft friction) and the plant's options: ``grip`` µ_f (default 1.0, dry
+    floor), ``obstacles`` (a JSON-able list of circles and boxes, :func:`parse_obstacles`),
+    ``arena`` (half-extent of the walled rectangle centred on the origin [m]: one number or
+    ``[half_width, half_height]``; default 100 m, which no tracking reference of the suite
+    reaches; ``math.inf`` for no walls), ``footprint`` (``[length, width]`` of the collision
+    box centred on P0 [m]; default ``[2b, 2.2b]``: the track plus 10 % for the tyres) and
+    ``n_substeps`` (default :data:`DEFAULT_SUBSTEPS`).
 
-Model (``shared/spec/models.md``, "Pymunk plant": the standard top-down tyre technique)
+Model (docs/models.md, "Pymunk plant": the standard top-down tyre technique)
 -------------------------------------------------------------------------------------
 The chassis is one pymunk body of mass ``m`` and yaw inertia ``I_G`` about its centre of mass,
 which sits ``a`` ahead of P0 (the body's ``center_of_gravity``); its collision shape is the
@@ -35,8 +37,8 @@ each pymunk substep of length ``h`` the wheel-ground contact acts on the chassis
 * at wheel ``i`` (body ``(0, ∓b)``), the drive ``(τ_i − τ_f,i)/r`` along the heading, with the
   rigid plant's shaft friction ``τ_f,i(Ω_i)`` (:func:`~nh_envs.dynamics.rigid.shaft_friction`),
   and the rolling constraint ``r Ω_i⁺ = u⁺ ± b ω⁺`` against the wheel spin inertia ``I_w``
-  (``I_w Ω̇_i = τ_i − τ_f,i − r F^x_i``, models.md): the wheel inertia enters as on the rigid
-  plant, ``M̄₁₁ = m + 2I_w/r²``, ``M̄₂₂ = I_G + m a² + 2b²I_w/r²``;
+  (``I_w Ω̇_i = τ_i − τ_f,i − r F^x_i``, docs/models.md "Flexible model"): the wheel inertia
+  enters as on the rigid plant, ``M̄₁₁ = m + 2I_w/r²``, ``M̄₂₂ = I_G + m a² + 2b²I_w/r²``;
 * at the axle (both wheels see the same lateral velocity ``w``), the lateral impulse ``J``
   that cancels ``w``, clipped to the Coulomb limit ``|J| ≤ µ_f (N_R + N_L) h``, with
   ``N_i = m g / 2`` the static load of one drive wheel (the flexible plant's choice: castor
@@ -51,7 +53,9 @@ mass matrix about P0), one impulse step solves the linear system (*derived*)::
 
 where ``ν'`` is the chassis velocity after the pymunk substep (rotated with the body, changed
 by contacts) and ``Ω_i`` the wheel spin before it. The shaft friction is linearly implicit
-(``τ_f(Ω⁺) ≈ τ_f(Ω) + k (Ω⁺ − Ω)``), so a stiff Coulomb ``tanh`` never destabilises the step.
+(``τ_f(Ω⁺) ≈ τ_f(Ω) + k (Ω⁺ − Ω)`` with the slope ``k`` of
+:func:`~nh_envs.dynamics.rigid.shaft_friction_slope`), so a stiff Coulomb ``tanh`` never
+destabilises the step.
 ``J`` is first chosen so that ``w⁺ = 0`` and then clipped to the Coulomb limit: while it is
 within the limit the tyres grip and the stored state satisfies the rigid plant's constraint
 exactly; beyond it the robot skids and ``w`` (the reported lateral slip) grows. ``A`` is
@@ -64,21 +68,23 @@ energy O(ω² h) per unit time, the usual price of impulse-based nonholonomic co
 
 Determinism and pickling
 ------------------------
-Each env row has its own pymunk space (robots never see one another; one space per row keeps
-a sub-env's numbers identical to a single env's). The space is built lazily and the body is
-overwritten from the state array at every step, so the plant is a function of the state: the
-only hidden engine state, the contact cache (warm starting), is dropped after any step that
-touched something. Pickling drops the spaces; they are rebuilt on the next step.
+Each env row has its own pymunk space, a *cache* (robots never see one another; one space per
+row keeps a sub-env's numbers identical to a single env's). The space is built lazily and the
+body is overwritten from the state array at every step, so the plant is a function of the
+state: the only hidden engine state, the contact cache (warm starting), is dropped after any
+step that touched something. Pickling drops the spaces; they are rebuilt on the next step.
 
-Collisions: :attr:`PymunkPlant.last_collision` ``(N,)`` is True for the rows whose chassis
-touched a wall or an obstacle during the last step (and, after :meth:`~PymunkPlant.initial_state`
-of all rows, for the rows whose start pose overlaps one). Wheel inertia does not enter the
-engine's contact solver (which sees the chassis alone); the next impulse step passes the
-wheels' momentum on.
+Collisions are the plant's one event (:attr:`PymunkPlant.event_names`): ``step`` returns
+``{"collision": (N,) bool}``, True for the rows whose chassis touched a wall or an obstacle
+during the step, and ``initial_state`` the rows whose start pose overlaps one (tested in a
+scratch space, so a row's flag never depends on its index in the batch); ``step_scalar``
+returns ``{"collision": bool}``. Wheel inertia does not enter the engine's contact solver
+(which sees the chassis alone); the next impulse step passes the wheels' momentum on.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -92,9 +98,10 @@ try:  # the C functions pymunk wraps: 3x faster per substep than its attribute p
 except ImportError:  # pragma: no cover - a pymunk without the private module: public API
     _lib = None
 
+from ..validation import choice, known_keys, pair, positive, real
 from . import rigid
 from .flexible import FlexibleParams
-from .plant import Plant
+from .plant import Events, Plant, ScalarEvents
 
 __all__ = [
     "STATE_DIM",
@@ -125,23 +132,6 @@ _ITERATIONS = 20  # contact-solver iterations per substep (pymunk's default is 1
 
 
 # -- options ---------------------------------------------------------------------------------
-def _finite_number(value: Any, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{what} must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{what} must be finite, got {value!r}")
-    return v
-
-
-def _point(value: Any, what: str) -> tuple[float, float]:
-    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
-        raise ValueError(f"{what} must be two numbers [x, y], got {value!r}")
-    if len(value) != 2:
-        raise ValueError(f"{what} must be two numbers [x, y], got {value!r}")
-    return _finite_number(value[0], what), _finite_number(value[1], what)
-
-
 @dataclass(frozen=True, slots=True)
 class Obstacle:
     """A static obstacle: a circle (``center``, ``radius``) or a box (``center``, ``size`` =
@@ -177,37 +167,25 @@ def parse_obstacles(obstacles: Any) -> tuple[Obstacle, ...]:
         if isinstance(ob, Obstacle):
             out.append(ob)
             continue
+        name = f"obstacles[{i}]"
         if not isinstance(ob, Mapping):
-            raise ValueError(f"obstacles[{i}] must be a dict, got {ob!r}")
-        kind = ob.get("type")
-        if kind not in _OBSTACLE_KEYS:
-            raise ValueError(f"obstacles[{i}]['type'] must be 'circle' or 'box', got {kind!r}")
-        unknown = sorted(set(ob) - _OBSTACLE_KEYS[kind])
-        if unknown:
-            raise TypeError(
-                f"obstacles[{i}] ({kind}) got unknown key(s) {unknown}; "
-                f"valid: {sorted(_OBSTACLE_KEYS[kind])}"
-            )
+            raise ValueError(f"{name} must be a dict, got {ob!r}")
+        kind = choice(f"{name}['type']", ob.get("type"), _OBSTACLE_KEYS)
+        known_keys(f"{name} ({kind})", ob, sorted(_OBSTACLE_KEYS[kind]))
         if "center" not in ob:
-            raise ValueError(f"obstacles[{i}] needs a 'center' [x, y]")
-        center = _point(ob["center"], f"obstacles[{i}]['center']")
+            raise ValueError(f"{name} needs a 'center' [x, y]")
+        center = pair(f"{name}['center']", ob["center"])
         if kind == "circle":
             if "radius" not in ob:
-                raise ValueError(f"obstacles[{i}] (circle) needs a 'radius' [m]")
-            r = _finite_number(ob["radius"], f"obstacles[{i}]['radius']")
-            if r <= 0:
-                raise ValueError(f"obstacles[{i}]['radius'] must be > 0 [m], got {r!r}")
+                raise ValueError(f"{name} (circle) needs a 'radius' [m]")
+            r = positive(f"{name}['radius']", ob["radius"], unit="m")
             out.append(Obstacle("circle", center, radius=r))
         else:
             if "size" not in ob:
-                raise ValueError(f"obstacles[{i}] (box) needs a 'size' [width, height]")
-            w, h = _point(ob["size"], f"obstacles[{i}]['size']")
-            if w <= 0 or h <= 0:
-                raise ValueError(
-                    f"obstacles[{i}]['size'] must be two numbers > 0 [m], got {ob['size']!r}"
-                )
-            a = _finite_number(ob.get("angle", 0.0), f"obstacles[{i}]['angle']")
-            out.append(Obstacle("box", center, size=(w, h), angle=a))
+                raise ValueError(f"{name} (box) needs a 'size' [width, height]")
+            size = pair(f"{name}['size']", ob["size"], lo=0.0, lo_open=True)
+            angle = real(f"{name}['angle']", ob.get("angle", 0.0), unit="rad")
+            out.append(Obstacle("box", center, size=size, angle=angle))
     return tuple(out)
 
 
@@ -220,25 +198,15 @@ def parse_arena(arena: Any) -> tuple[float, float]:
         vals = [arena[0], arena[1]]
     else:
         vals = [arena, arena]
-    out = []
-    for v in vals:
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-            raise ValueError(f"arena must be numbers > 0 [m] (half-extents), got {arena!r}")
-        f = float(v)
-        if not (f > 0) or math.isnan(f):
-            raise ValueError(f"arena half-extents must be > 0 [m] (or inf), got {arena!r}")
-        out.append(f)
-    return out[0], out[1]
+    ax, ay = (real("arena", v, lo=0.0, lo_open=True, finite=False, unit="m") for v in vals)
+    return ax, ay
 
 
 def footprint_size(footprint: Any, half_track: float) -> tuple[float, float]:
     """``(length, width)`` of the collision box [m]: ``footprint`` or ``(2b, 2.2b)``."""
     if footprint is None:
         return 2.0 * half_track, 2.2 * half_track
-    length, width = _point(footprint, "footprint")
-    if length <= 0 or width <= 0:
-        raise ValueError(f"footprint must be [length, width] > 0 [m], got {footprint!r}")
-    return length, width
+    return pair("footprint", footprint, lo=0.0, lo_open=True)
 
 
 def initial_state(pose: np.ndarray, velocity: np.ndarray) -> np.ndarray:
@@ -253,18 +221,18 @@ def initial_state(pose: np.ndarray, velocity: np.ndarray) -> np.ndarray:
 # -- the contact impulse (pure, on floats) ---------------------------------------------------
 @dataclass(frozen=True, slots=True)
 class _Row:
-    """One robot's numbers as floats (the parameters of a row)."""
+    """One robot's numbers as floats (a row of the robot parameters), under the names of
+    :class:`~nh_envs.params.RobotParams`, so the rigid plant's formulas read it as a robot."""
 
-    m: float
-    i_g: float
-    a: float
-    r: float
-    b: float
-    i_w: float
-    c_v: float
-    c_c: float
-    om_s: float
-    lim: float
+    mass: float  # m [kg]
+    inertia: float  # I_G [kg m²]
+    com_offset: float  # a [m]
+    wheel_radius: float  # r [m]
+    half_track: float  # b [m]
+    wheel_inertia: float  # I_w [kg m²]
+    viscous_friction: float  # c_v [N m s]
+    coulomb_friction: float  # c_c [N m]
+    coulomb_speed: float  # Ω_s [rad/s]
 
 
 def contact_impulse(
@@ -284,21 +252,15 @@ def contact_impulse(
     """The chassis velocities ``(u⁺, w⁺, ω⁺)`` after one wheel-contact impulse step (module
     docstring): ``(u, w, ω)`` after the pymunk substep, ``Ω_i`` the wheel spins before it,
     torques saturated, ``j_max = µ_f m g h`` the Coulomb limit of the lateral impulse."""
-    r, b, m, a = p.r, p.b, p.m, p.a
-    # shaft friction τ_f(Ω) (rigid.shaft_friction) and k_i = I_w + h ∂τ_f/∂Ω (linearly implicit)
-    if p.c_c > 0.0:
-        th_r = math.tanh(om_r / p.om_s)
-        th_l = math.tanh(om_l / p.om_s)
-        f_r = p.c_v * om_r + p.c_c * th_r
-        f_l = p.c_v * om_l + p.c_c * th_l
-        k_r = p.i_w + h * (p.c_v + p.c_c * (1.0 - th_r * th_r) / p.om_s)
-        k_l = p.i_w + h * (p.c_v + p.c_c * (1.0 - th_l * th_l) / p.om_s)
-    else:
-        f_r, f_l = p.c_v * om_r, p.c_v * om_l
-        k_r = k_l = p.i_w + h * p.c_v
+    r, b, m, a = p.wheel_radius, p.half_track, p.mass, p.com_offset
+    # shaft friction τ_f(Ω) and k_i = I_w + h ∂τ_f/∂Ω (linearly implicit)
+    f_r = rigid.shaft_friction(om_r, p, math)
+    f_l = rigid.shaft_friction(om_l, p, math)
+    k_r = p.wheel_inertia + h * rigid.shaft_friction_slope(om_r, p, math)
+    k_l = p.wheel_inertia + h * rigid.shaft_friction_slope(om_l, p, math)
     # A = M0 + Σ k_i/r² e_i e_iᵀ = [[a11, 0, a13], [0, m, m a], [a13, m a, a33]]
     ma = m * a
-    i_0 = p.i_g + ma * a
+    i_0 = p.inertia + ma * a
     rr = r * r
     s_k = (k_r + k_l) / rr
     a11 = m + s_k
@@ -334,18 +296,7 @@ def _row_params(robot: Any, i: int) -> _Row:
         v = getattr(robot, name)
         return float(v[i]) if isinstance(v, np.ndarray) and v.ndim else float(v)
 
-    return _Row(
-        m=get("mass"),
-        i_g=get("inertia"),
-        a=get("com_offset"),
-        r=get("wheel_radius"),
-        b=get("half_track"),
-        i_w=get("wheel_inertia"),
-        c_v=get("viscous_friction"),
-        c_c=get("coulomb_friction"),
-        om_s=get("coulomb_speed"),
-        lim=get("torque_limit"),
-    )
+    return _Row(*(get(f.name) for f in dataclasses.fields(_Row)))
 
 
 # -- the engine --------------------------------------------------------------------------------
@@ -396,18 +347,18 @@ class _World:
 
     def set_robot(self, p: _Row, size: tuple[float, float]) -> None:
         """(Re)build the chassis if the robot changed (or after :meth:`forget_contacts`)."""
-        key = (p.m, p.i_g, p.a, *size)
+        key = (p.mass, p.inertia, p.com_offset, *size)
         if key == self.key:
             return
         if self.body is not None and self.shape is not None:
             self.space.remove(self.body, self.shape)
-        body = pymunk.Body(p.m, p.i_g)
+        body = pymunk.Body(p.mass, p.inertia)
         shape = pymunk.Poly.create_box(body, size)
         shape.friction = 1.0
         shape.elasticity = 0.0
         shape.collision_type = _ROBOT_TYPE
         self.space.add(body, shape)
-        body.center_of_gravity = (p.a, 0.0)
+        body.center_of_gravity = (p.com_offset, 0.0)
         self.space.step(0.0)  # a no-op step: pymunk's wrapper checks the new body's mass once
         self.body, self.shape, self.key = body, shape, key
 
@@ -451,31 +402,33 @@ class PymunkPlant(Plant):
         "footprint": None,
     }
 
+    event_names: ClassVar[tuple[str, ...]] = ("collision",)
+
     def __init__(self, n_substeps: int | None = None, **options: Any) -> None:
         super().__init__(n_substeps, **options)
-        grip = _finite_number(self.config["grip"], "grip (µ_f)")
-        if grip <= 0:
-            raise ValueError(f"grip (µ_f) must be > 0, got {grip!r}")
-        self.grip = grip
+        self.grip = positive("grip (µ_f)", self.config["grip"])
         self.obstacles = parse_obstacles(self.config["obstacles"])
         self.arena = parse_arena(self.config["arena"])
-        if self.config["footprint"] is not None:
-            footprint_size(self.config["footprint"], 1.0)  # validate now
+        fp = self.config["footprint"]
+        #: the collision box ``(length, width)`` [m], or None for the robot's default
+        self.footprint: tuple[float, float] | None = None if fp is None else footprint_size(fp, 1.0)
         #: call pymunk's C functions directly (False: its public API; same numbers, slower)
         self.fast = True
-        #: ``(N,)`` bool: the rows whose chassis touched a wall or an obstacle in the last step
-        self.last_collision: np.ndarray | None = None
+        # caches (rebuilt on demand, dropped by pickling): one world per row, and a scratch
+        # world for the start-overlap test of initial_state
         self._worlds: list[_World] = []
+        self._scratch: _World | None = None
         self._robot_cache: tuple[Any, Any] = (None, None)
 
-    @property
-    def substeps(self) -> int:
-        return DEFAULT_SUBSTEPS if self.n_substeps is None else self.n_substeps
+    def n_substeps(self, robot: Any) -> int:
+        """``fixed_substeps``, or :data:`DEFAULT_SUBSTEPS` (for every robot)."""
+        return DEFAULT_SUBSTEPS if self.fixed_substeps is None else self.fixed_substeps
 
     # -- pickling: the engine is rebuilt on demand ------------------------------------------
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_worlds"] = []
+        state["_scratch"] = None
         state["_robot_cache"] = (None, None)
         return state
 
@@ -490,28 +443,33 @@ class PymunkPlant(Plant):
             self._robot_cache = (robot, p)
         return p
 
+    def _size(self, p: _Row) -> tuple[float, float]:
+        return self.footprint if self.footprint is not None else footprint_size(None, p.half_track)
+
     def _world(self, i: int, p: _Row) -> _World:
         while len(self._worlds) <= i:
             self._worlds.append(_World(self.arena, self.obstacles))
         w = self._worlds[i]
-        w.set_robot(p, footprint_size(self.config["footprint"], p.b))
+        w.set_robot(p, self._size(p))
         return w
 
     # -- plant API ------------------------------------------------------------------------
-    def initial_state(self, pose: np.ndarray, velocity: np.ndarray, robot: Any) -> np.ndarray:
+    def initial_state(
+        self, pose: np.ndarray, velocity: np.ndarray, robot: Any
+    ) -> tuple[np.ndarray, Events]:
+        """State rows and ``{"collision": (N,) bool}``: the start poses that overlap a wall or
+        an obstacle (each row tested in the scratch world, whatever its index)."""
         s = initial_state(pose, velocity)
-        # the collision flags describe the newest state of the rows just set; the vector env
-        # sets one row at a time into a bigger batch, whose flags it leaves to ``step``
-        n = s.shape[0]
-        if self.last_collision is None or self.last_collision.shape[0] == n:
-            flags = np.zeros(n, dtype=bool)
-            for i in range(n):
-                p = self._params(robot, i)
-                wld = self._world(i, p)
-                self._place(wld, tuple(s[i].tolist()), p)
-                flags[i] = wld.overlaps()
-            self.last_collision = flags
-        return s
+        if self._scratch is None:
+            self._scratch = _World(self.arena, self.obstacles)
+        wld = self._scratch
+        flags = np.zeros(s.shape[0], dtype=bool)
+        for i in range(s.shape[0]):
+            p = self._params(robot, i)
+            wld.set_robot(p, self._size(p))
+            self._place(wld, tuple(s[i].tolist()), p)
+            flags[i] = wld.overlaps()
+        return s, {"collision": flags}
 
     def _place(self, wld: _World, s: tuple[float, ...], p: _Row) -> None:
         """Overwrite the chassis from the state row (the plant is a function of the state)."""
@@ -519,7 +477,7 @@ class PymunkPlant(Plant):
         assert body is not None
         th, u, w, om = s[TH], s[U], s[WLAT], s[OM]
         c, sn = math.cos(th), math.sin(th)
-        wa = w + p.a * om  # lateral velocity of the centre of mass
+        wa = w + p.com_offset * om  # lateral velocity of the centre of mass
         vel = (c * u - sn * wa, sn * u + c * wa)
         # angle first: setting it rotates the body about its centre of mass
         if _lib is not None and self.fast:
@@ -544,15 +502,15 @@ class PymunkPlant(Plant):
         d_w: float,
         p: _Row,
         dt: float,
+        n_sub: int,
     ) -> tuple[tuple[float, ...], bool]:
         wld = self._world(i, p)
         body = wld.body
         assert body is not None
         self._place(wld, s, p)
-        n_sub = self.substeps
         h = dt / n_sub
-        j_max = self.grip * p.m * _G * h
-        r, b, a = p.r, p.b, p.a
+        j_max = self.grip * p.mass * _G * h
+        r, b, a = p.wheel_radius, p.half_track, p.com_offset
         u, w, om = s[U], s[WLAT], s[OM]
         phr, phl = s[PHR], s[PHL]
         wld.touched = False
@@ -595,12 +553,15 @@ class PymunkPlant(Plant):
             wld.forget_contacts()
         return (float(x), float(y), float(body.angle), phr, phl, u, w, om), touched
 
-    def step(
-        self, state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, robot: Any, dt: float
-    ) -> np.ndarray:
-        state = np.asarray(state, dtype=float)
-        tau = rigid.saturate(np.asarray(torque, dtype=float), robot)
-        d = np.zeros_like(tau) if disturbance is None else np.asarray(disturbance, dtype=float)
+    def _advance(
+        self,
+        state: np.ndarray,
+        tau: np.ndarray,
+        disturbance: np.ndarray,
+        robot: Any,
+        dt: float,
+        n_sub: int,
+    ) -> tuple[np.ndarray, Events]:
         n = state.shape[0]
         out = np.empty_like(state)
         flags = np.zeros(n, dtype=bool)
@@ -611,14 +572,14 @@ class PymunkPlant(Plant):
                 tuple(state[i].tolist()),
                 float(tau[i, 0]),
                 float(tau[i, 1]),
-                float(d[i, 0]),
-                float(d[i, 1]),
+                float(disturbance[i, 0]),
+                float(disturbance[i, 1]),
                 p,
                 dt,
+                n_sub,
             )
             out[i] = row
-        self.last_collision = flags
-        return out
+        return out, {"collision": flags}
 
     def observe(self, state: np.ndarray, robot: Any) -> dict[str, np.ndarray]:
         u, w, om = state[:, U], state[:, WLAT], state[:, OM]
@@ -630,20 +591,20 @@ class PymunkPlant(Plant):
             "slip": np.stack([w, z, z], axis=-1),
         }
 
-    def step_scalar(
+    def _advance_scalar(
         self,
         s: tuple[float, ...],
-        torque: tuple[float, float],
+        tau_r: float,
+        tau_l: float,
         disturbance: tuple[float, float],
         robot: Any,
         dt: float,
-    ) -> tuple[float, ...]:
+        n_sub: int,
+    ) -> tuple[tuple[float, ...], ScalarEvents]:
         p = self._params(robot, 0)
-        tr = min(max(torque[0], -p.lim), p.lim)
-        tl = min(max(torque[1], -p.lim), p.lim)
-        out, touched = self._step_row(0, s, tr, tl, disturbance[0], disturbance[1], p, dt)
-        self.last_collision = np.array([touched])
-        return out
+        d_v, d_w = disturbance
+        out, touched = self._step_row(0, s, tau_r, tau_l, d_v, d_w, p, dt, n_sub)
+        return out, {"collision": touched}
 
     def observe_scalar(self, s: tuple[float, ...], robot: Any) -> tuple[float, ...]:
         u, om = s[U], s[OM]

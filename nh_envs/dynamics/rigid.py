@@ -5,16 +5,17 @@ State
     [rad], forward speed of P0 [m/s] and yaw rate [rad/s]. Batched arrays have shape (N, 7).
 Input
     ``τ = (τR, τL)`` wheel torques [N m], saturated at ``±torque_limit``; ``τ_d = (d_v, d_ω)``
-    a bounded generalised disturbance [N, N m] (001's τ_d), held over the step.
+    a bounded generalised disturbance [N, N m] (the τ_d of Fierro & Lewis (1997), eq. (11)),
+    held over the step.
 Parameters
     :class:`nh_envs.params.RobotParams` (scalar) or ``BatchedRobotParams`` (one row per robot).
 
-Equations (``shared/spec/models.md``, "Rigid model"; 001 eqs. 6, 9-11 rewritten at P0, and
-Dhaouadi & Hatab 2013)::
+Equations (docs/models.md, "Rigid model": Fierro & Lewis (1997), eqs. (6) and (9)-(11)
+rewritten at P0, and Dhaouadi & Hatab (2013))::
 
-    ẋ = v cos θ,  ẏ = v sin θ,  θ̇ = ω                            (001 eq. 6, a = 0 at P0)
+    ẋ = v cos θ,  ẏ = v sin θ,  θ̇ = ω          (Fierro & Lewis (1997), eq. (6), a = 0 at P0)
     ΩR = (v + bω)/r,  ΩL = (v − bω)/r                              (no-slip rolling)
-    M̄ ν̇ + C(ν) ν + F(ν) = B̄ τ + τ_d                               (001 eq. 11)
+    M̄ ν̇ + C(ν) ν + F(ν) = B̄ τ + τ_d                  (Fierro & Lewis (1997), eq. (11))
     M̄ = diag(m + 2 I_w/r²,  I_G + m a² + 2 b² I_w/r²)
     C(ν) = [[0, −m a ω], [m a ω, 0]],   B̄ = (1/r) [[1, 1], [b, −b]]
     F(ν) = B̄ τ_f(Ω),  τ_f,i = c_v Ω_i + c_c tanh(Ω_i/Ω_s)          (per-wheel shaft friction)
@@ -26,7 +27,6 @@ vector env run the same formulas.
 
 from __future__ import annotations
 
-import math
 from types import ModuleType
 from typing import Any
 
@@ -39,13 +39,16 @@ __all__ = [
     "wheel_speeds",
     "body_velocity",
     "shaft_friction",
+    "shaft_friction_slope",
     "saturate",
+    "saturate_scalar",
     "generalized_force",
     "accelerations",
     "derivatives",
     "inverse_dynamics",
     "kinetic_energy",
     "rhs",
+    "advance",
     "step",
     "step_components",
     "initial_state",
@@ -56,7 +59,8 @@ X, Y, TH, PHR, PHL, V, W = range(7)
 
 
 def wheel_speeds(v: Any, w: Any, p: Any) -> tuple[Any, Any]:
-    """ΩR = (v + bω)/r, ΩL = (v − bω)/r  [rad/s] (no-slip rolling, models.md)."""
+    """ΩR = (v + bω)/r, ΩL = (v − bω)/r  [rad/s]: no-slip rolling (docs/models.md, "Rigid
+    model")."""
     return (v + p.half_track * w) / p.wheel_radius, (v - p.half_track * w) / p.wheel_radius
 
 
@@ -69,7 +73,8 @@ def body_velocity(om_r: Any, om_l: Any, p: Any) -> tuple[Any, Any]:
 
 
 def shaft_friction(om: Any, p: Any, m: ModuleType = np) -> Any:
-    """τ_f,i = c_v Ω_i + c_c tanh(Ω_i / Ω_s) [N m] (models.md, per-wheel shaft friction).
+    """τ_f,i = c_v Ω_i + c_c tanh(Ω_i / Ω_s) [N m]: the per-wheel shaft friction
+    (docs/models.md, "Rigid model").
 
     A scalar coefficient that is exactly zero skips its term (the same value, fewer array ops).
     """
@@ -77,6 +82,17 @@ def shaft_friction(om: Any, p: Any, m: ModuleType = np) -> Any:
     if type(cc) is float and cc == 0.0:
         return 0.0 if (type(cv) is float and cv == 0.0) else cv * om
     return cv * om + cc * m.tanh(om / p.coulomb_speed)
+
+
+def shaft_friction_slope(om: Any, p: Any, m: ModuleType = np) -> Any:
+    """∂τ_f,i/∂Ω_i = c_v + c_c (1 − tanh²(Ω_i/Ω_s)) / Ω_s [N m s] (≥ 0): the slope of
+    :func:`shaft_friction`, for a linearly implicit friction term. A scalar ``c_c`` that is
+    exactly zero skips the Coulomb term."""
+    cv, cc = p.viscous_friction, p.coulomb_friction
+    if type(cc) is float and cc == 0.0:
+        return cv
+    th = m.tanh(om / p.coulomb_speed)
+    return cv + cc * (1.0 - th * th) / p.coulomb_speed
 
 
 def saturate(tau: Any, p: Any) -> Any:
@@ -107,7 +123,8 @@ def generalized_force(
 def accelerations(
     v: Any, w: Any, tau_r: Any, tau_l: Any, d_v: Any, d_w: Any, p: Any, m: ModuleType = np
 ) -> tuple[Any, Any]:
-    """ν̇ = M̄⁻¹ (B̄ τ + τ_d − C(ν) ν − F(ν)) (001 eq. 11, written out in models.md)::
+    """ν̇ = M̄⁻¹ (B̄ τ + τ_d − C(ν) ν − F(ν)) (Fierro & Lewis (1997), eq. (11), written
+    out in docs/models.md "Rigid model")::
 
     (m + 2I_w/r²) v̇ − m a ω² = (τR + τL − τ_f,R − τ_f,L)/r + d_v
     (I_G + m a² + 2b²I_w/r²) ω̇ + m a v ω = b(τR − τL − τ_f,R + τ_f,L)/r + d_ω
@@ -217,6 +234,20 @@ def step_components(
     return rk4_substeps(derivatives, s, dt, n_sub, tau_r, tau_l, d_v, d_w, p, m)
 
 
+def advance(
+    state: np.ndarray,
+    tau: np.ndarray,
+    p: Any,
+    dt: float,
+    n_sub: int,
+    disturbance: np.ndarray | None = None,
+) -> np.ndarray:
+    """Batched rigid step ``(N, 7) -> (N, 7)``, torques ``tau`` already saturated: RK4."""
+    d = np.zeros_like(tau) if disturbance is None else np.asarray(disturbance, dtype=float)
+    out = step_components(tuple(state.T), tau[:, 0], tau[:, 1], d[:, 0], d[:, 1], p, dt, n_sub, np)
+    return np.stack(out, axis=-1)
+
+
 def step(
     state: np.ndarray,
     torque: np.ndarray,
@@ -228,9 +259,7 @@ def step(
     """Batched rigid step ``(N, 7) -> (N, 7)``: saturate τ, then RK4 over ``dt``."""
     state = np.asarray(state, dtype=float)
     tau = saturate(np.asarray(torque, dtype=float), p)
-    d = np.zeros_like(tau) if disturbance is None else np.asarray(disturbance, dtype=float)
-    out = step_components(tuple(state.T), tau[:, 0], tau[:, 1], d[:, 0], d[:, 1], p, dt, n_sub, np)
-    return np.stack(out, axis=-1)
+    return advance(state, tau, p, dt, n_sub, disturbance)
 
 
 def initial_state(pose: np.ndarray, velocity: np.ndarray) -> np.ndarray:
@@ -239,17 +268,3 @@ def initial_state(pose: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     vel = np.atleast_2d(np.asarray(velocity, dtype=float))
     n = pose.shape[0]
     return np.concatenate([pose, np.zeros((n, 2)), vel], axis=1)
-
-
-def scalar_step(
-    s: tuple[float, ...],
-    tau_r: float,
-    tau_l: float,
-    d_v: float,
-    d_w: float,
-    p: Any,
-    dt: float,
-    n_sub: int,
-) -> tuple[float, ...]:
-    """The single env's fast path: :func:`step_components` on floats with ``math``."""
-    return step_components(s, tau_r, tau_l, d_v, d_w, p, dt, n_sub, math)
