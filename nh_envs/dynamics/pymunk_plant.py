@@ -235,6 +235,9 @@ class _Row:
     coulomb_speed: float  # Ω_s [rad/s]
 
 
+_ROW_FIELDS = tuple(f.name for f in dataclasses.fields(_Row))
+
+
 def contact_impulse(
     u: float,
     w: float,
@@ -296,7 +299,7 @@ def _row_params(robot: Any, i: int) -> _Row:
         v = getattr(robot, name)
         return float(v[i]) if isinstance(v, np.ndarray) and v.ndim else float(v)
 
-    return _Row(*(get(f.name) for f in dataclasses.fields(_Row)))
+    return _Row(*(get(name) for name in _ROW_FIELDS))
 
 
 # -- the engine --------------------------------------------------------------------------------
