@@ -190,6 +190,10 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         return self.measurement_layout.names
 
     @property
+    def _has_collision(self) -> bool:
+        return "collision" in self.plant.event_names
+
+    @property
     def observation_mode(self) -> str:
         return self.config.observation
 
@@ -221,19 +225,17 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         self._episode = ep
         self.nominal_robot, self.true_robot = ep.nominal, ep.robot
         self._dist = ep.disturbance
-        self._s = tuple(
-            float(c)
-            for c in self.plant.initial_state(
-                np.array([ep.pose]), np.array([ep.velocity]), ep.robot
-            )[0]
+        states, events = self.plant.initial_state(
+            np.array([ep.pose]), np.array([ep.velocity]), ep.robot
         )
+        self._s = tuple(float(c) for c in states[0])
+        collision = bool(events["collision"][0]) if self._has_collision else None
         self._t = 0.0
         self._k = 0
         self._mem = task.new_memory(ep.pose[0], ep.pose[1])
         self._prev_action = (0.0, 0.0)
         self._torque = (0.0, 0.0)
         self.trail = [(ep.pose[0], ep.pose[1])]
-        collision = self._collision()
         cols, mvec, errors = observe(
             self.task, self.config, self.true_robot, self._snapshot(), self._prev_action, math
         )
@@ -268,7 +270,7 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         lim = robot.torque_limit
         torque = (act[0] * lim, act[1] * lim)
         d = self._dist(self._t) if self._dist is not None else (0.0, 0.0)
-        s_new = self.plant.step_scalar(self._s, torque, d, robot, cfg.dt)
+        s_new, events = self.plant.step_scalar(self._s, torque, d, robot, cfg.dt)
         self._k += 1
         if not all(map(math.isfinite, s_new)):
             info = {
@@ -279,11 +281,11 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             self._prev_action = a
             return self._last_obs.copy(), 0.0, True, False, info
         self._s = s_new
+        collision = bool(events["collision"]) if self._has_collision else None
         self._t = self._k * cfg.dt
         self._torque = torque
         pa = self._prev_action
         self._prev_action = a
-        collision = self._collision()
         cols, reward, terminated, truncated, mvec, errors = transition(
             self.task,
             cfg,
@@ -304,10 +306,6 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             if self.render_mode == "human":
                 self.render()
         return obs, reward, terminated, truncated, info
-
-    def _collision(self) -> bool | None:
-        collision = getattr(self.plant, "last_collision", None)
-        return None if collision is None else bool(collision[0])
 
     def _snapshot(self) -> Snapshot:
         """The current true state as the step core's components (with the noise draws)."""

@@ -84,7 +84,11 @@ ENV_IDS: dict[str, dict[str, Any]] = {
         "plant": "rigid",
         "robot": "fierro_lewis",
         "target": (0.0, 0.0, 0.0),  # Fierro & Lewis (1997) §4.2: the origin
-        "initial_pose": (-1.0, 1.0, 0.0),  # chosen (docs/controllers.md): needs a reversing manoeuvre
+        "initial_pose": (
+            -1.0,
+            1.0,
+            0.0,
+        ),  # chosen (docs/controllers.md): needs a reversing manoeuvre
         "initial_velocity": (0.0, 0.0),
         "dt": 0.02,
         "duration": 20.0,  # settles inside 5 cm / 5° by ≈ 10 s: twice that
@@ -99,7 +103,11 @@ ENV_IDS: dict[str, dict[str, Any]] = {
         "reference": "circle",  # Dong & Xu (2001) §IV: q_d = (2 cos t, 2 sin t), counter-clockwise
         "radius": 2.0,
         "speed": 2.0,  # v_r = 2, ω_r = 1 (θ_r = t + π/2 in this convention)
-        "initial_pose": (3.0, 0.0, 2.0707963267948966),  # Dong & Xu (2001) §IV: q(0) = (3, 0, 0.5 + π/2)
+        "initial_pose": (
+            3.0,
+            0.0,
+            2.0707963267948966,
+        ),  # Dong & Xu (2001) §IV: q(0) = (3, 0, 0.5 + π/2)
         "initial_velocity": (0.0, 0.0),  # Dong & Xu (2001) §IV: q̇(0) = 0
         "dt": 0.001,  # the paper's gains converge only for dt <= 0.005 (docs/controllers.md §4)
         "duration": 20.0,  # Dong & Xu (2001) Figs. 1-2 span 20 s
