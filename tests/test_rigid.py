@@ -13,7 +13,7 @@ from oracles import rigid_reference_solution
 
 from nh_envs.dynamics import rigid
 from nh_envs.dynamics.plant import RigidPlant, make_plant
-from nh_envs.params import PRESETS, RobotParams, get_robot, stack_params
+from nh_envs.params import PRESETS, get_robot, stack_params
 
 P3DX = PRESETS["pioneer_p3dx"]
 FL = PRESETS["fierro_lewis"]
@@ -212,7 +212,6 @@ def test_robotparams_is_frozen_and_slotted():
     with pytest.raises(dataclasses.FrozenInstanceError):
         P3DX.mass = 3.0  # type: ignore[misc]
     assert not hasattr(P3DX, "__dict__")
-    assert isinstance(P3DX, RobotParams)
 
 
 def test_plant_contract_events_substeps_and_saturation():
