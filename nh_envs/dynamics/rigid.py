@@ -52,6 +52,8 @@ __all__ = [
     "step",
     "step_components",
     "initial_state",
+    "wheel_torques",
+    "wheel_space_inertia",
 ]
 
 STATE_DIM = 7
@@ -184,9 +186,7 @@ def inverse_dynamics(
     ma = p.mass * p.com_offset
     f_v = p.mass_eff * vd - ma * w * w - d_v  # required (B̄ τ_net)_v
     f_w = p.inertia_eff * wd + ma * v * w - d_w  # required (B̄ τ_net)_ω
-    half_r = 0.5 * p.wheel_radius
-    net_r = half_r * (f_v + f_w / p.half_track)
-    net_l = half_r * (f_v - f_w / p.half_track)
+    net_r, net_l = wheel_torques(f_v, f_w, p)
     return net_r + shaft_friction(om_r, p, m), net_l + shaft_friction(om_l, p, m)
 
 
