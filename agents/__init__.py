@@ -4,7 +4,8 @@
 trained or loaded.
 
 * ``agents.train(algo, env_id, env_kwargs, total_timesteps, seed, **options)`` -> the output
-  directory; ``nh-envs train ...`` is the same (:mod:`agents.training`, :mod:`agents.cli`)
+  directory; ``nh-envs train ...`` is the same (:mod:`agents.training`, :mod:`agents.cli`);
+  its arguments and configs are :mod:`agents.config`, the algorithms :mod:`agents.algorithms`
 * ``agents.load(path_or_name)`` -> :class:`agents.load.AgentPolicy` (SB3's ``predict``,
   ``observation_mode = "task"``, ``tasks``, ``wrap_env`` for residual agents)
 * ``agents.shipped()`` -> ``{name: directory}`` of the agents under ``agents/pretrained/``
@@ -36,9 +37,9 @@ def train(
     seed: int = 0,
     **options: Any,
 ) -> Any:
-    """Train one agent (``options``: the other fields of :class:`agents.training.TrainArgs`,
+    """Train one agent (``options``: the other fields of :class:`agents.config.TrainArgs`,
     e.g. ``out=``, ``config=``, ``residual=``); returns the output directory."""
-    from .training import TrainArgs
+    from .config import TrainArgs
     from .training import train as _train
 
     args = TrainArgs(
@@ -58,7 +59,7 @@ def __getattr__(name: str) -> Any:  # lazy: gymnasium wrappers and the trainer o
 
         return ResidualWrapper
     if name == "TrainArgs":
-        from .training import TrainArgs
+        from .config import TrainArgs
 
         return TrainArgs
     raise AttributeError(f"module 'agents' has no attribute {name!r}")

@@ -14,6 +14,12 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+from .algorithms import ALGOS
+
+if TYPE_CHECKING:
+    from .config import TrainArgs
 
 __all__ = ["main_train", "build_parser", "parse_train_args"]
 
@@ -23,7 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="nh-envs train",
         description="Train a stable-baselines3 agent (PPO, SAC, TD3) on an nh-envs task.",
     )
-    p.add_argument("--algo", required=True, choices=["ppo", "sac", "td3"])
+    p.add_argument("--algo", required=True, choices=list(ALGOS))
     p.add_argument("--env", default="nh_envs/Tracking-v0", help="a registered nh_envs id")
     p.add_argument(
         "--env-kwargs", default="{}", help="JSON object of env kwargs (over the config's)"
@@ -56,9 +62,9 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def parse_train_args(argv: Sequence[str]):  # type: ignore[no-untyped-def]
-    """``argv`` -> :class:`agents.training.TrainArgs` (errors exit through argparse)."""
-    from .training import TrainArgs, task_of
+def parse_train_args(argv: Sequence[str]) -> TrainArgs:
+    """``argv`` -> :class:`agents.config.TrainArgs` (errors exit through argparse)."""
+    from .config import TrainArgs, task_of
 
     p = build_parser()
     ns = p.parse_args(list(argv))

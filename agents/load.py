@@ -25,13 +25,14 @@ from typing import Any
 
 import numpy as np
 
+from .algorithms import algo_class, check_algo
+
 __all__ = ["AgentPolicy", "AgentLoadError", "load", "shipped", "PRETRAINED_DIR", "CARD_FORMAT"]
 
 #: the card format this version writes and reads
 CARD_FORMAT = 1
 #: where the shipped agents live
 PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
-_ALGOS = ("ppo", "sac", "td3")
 
 
 class AgentLoadError(ValueError):
@@ -47,12 +48,6 @@ def shipped() -> dict[str, Path]:
         for p in sorted(PRETRAINED_DIR.iterdir())
         if p.is_dir() and (p / "card.json").is_file()
     }
-
-
-def _algo_class(algo: str) -> Any:
-    import stable_baselines3 as sb3
-
-    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
 
 
 def read_card(directory: Path) -> dict[str, Any]:
@@ -74,8 +69,10 @@ def read_card(directory: Path) -> dict[str, Any]:
     for key in ("algo", "env_id", "task"):
         if key not in card:
             raise AgentLoadError(f"{card_path}: corrupt (no {key!r} field)")
-    if card["algo"] not in _ALGOS:
-        raise AgentLoadError(f"{card_path}: unknown algo {card['algo']!r}; known: {_ALGOS}")
+    try:
+        check_algo("algo", card["algo"])
+    except ValueError as exc:  # InvalidTypeError is a ValueError too
+        raise AgentLoadError(f"{card_path}: {exc}") from None
     sb3_card = str(card.get("versions", {}).get("stable_baselines3", ""))
     import stable_baselines3 as sb3
 
@@ -220,9 +217,7 @@ def load(path_or_name: str | os.PathLike[str], device: str = "cpu") -> AgentPoli
     try:
         # off-policy models would allocate their replay buffer: a prediction needs none
         custom = {} if card["algo"] == "ppo" else {"buffer_size": 1}
-        model = _algo_class(card["algo"]).load(
-            str(model_path), device=device, custom_objects=custom
-        )
+        model = algo_class(card["algo"]).load(str(model_path), device=device, custom_objects=custom)
     except Exception as exc:  # SB3 raises many types for a damaged zip
         raise AgentLoadError(
             f"{model_path}: corrupt or incompatible ({type(exc).__name__}: {exc})"

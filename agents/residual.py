@@ -16,13 +16,17 @@ the measurement ``z_k = info["measurement_vector"]`` of the last observation, an
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["ResidualWrapper", "make_residual_baseline"]
+from nh_envs.validation import real
+
+__all__ = ["ResidualWrapper", "make_residual_baseline", "MAX_SCALE"]
+
+#: the largest correction bound ``scale`` [fraction of the torque limit τ_max]
+MAX_SCALE = 2.0
 
 
 def make_residual_baseline(env: Any, baseline: str, **gains: Any) -> Any:
@@ -52,8 +56,7 @@ class ResidualWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray
         gains: dict[str, Any] | None = None,
     ) -> None:
         super().__init__(env)
-        if not (isinstance(scale, (int, float)) and math.isfinite(scale) and 0 <= scale <= 2):
-            raise ValueError(f"residual scale must be a number in [0, 2], got {scale!r}")
+        real("ResidualWrapper.scale", scale, lo=0.0, hi=MAX_SCALE, unit="fraction of τ_max")
         if env.unwrapped.observation_mode != "task":  # type: ignore[attr-defined]
             raise ValueError(
                 "ResidualWrapper needs the env's 'task' observation (the baseline reads "

@@ -19,9 +19,10 @@ pytest.importorskip("torch")
 
 import agents  # noqa: E402
 from agents.cli import main_train, parse_train_args  # noqa: E402
+from agents.config import AgentConfig, TrainArgs, load_config  # noqa: E402
 from agents.load import AgentLoadError, load  # noqa: E402
 from agents.residual import ResidualWrapper  # noqa: E402
-from agents.training import AgentConfig, TrainArgs, load_config, train  # noqa: E402
+from agents.training import train  # noqa: E402
 
 ENV_KW = {"duration": 1.0, "reference": "circle"}
 HYPER = {
@@ -317,10 +318,10 @@ def test_shipped_agents_load_and_run_the_smoke_suite():
 
 
 def test_reward_shaping_is_potential_based():
-    from agents.training import _shaped
+    from agents.envs import DistanceShaping
 
     plain = gym.make("nh_envs/Parking-v0", duration=1.0)
-    shaped = _shaped(gym.make("nh_envs/Parking-v0", duration=1.0), 2.0, 0.9)
+    shaped = DistanceShaping(gym.make("nh_envs/Parking-v0", duration=1.0), 2.0, 0.9)
     _, i0 = plain.reset(seed=4)
     _, j0 = shaped.reset(seed=4)
     prev = i0["position_error"]

@@ -1,7 +1,7 @@
 # PPO on randomized tracking, rigid and flexible (ε-slip) plants. The shipped agent
 # `ppo_tracking` is made by the command in its card.json. Hyperparameters: the calibration run
-# of shared/spec/benchmarks.md (PPO [128, 128], n_steps 256 x 8 envs, batch 256, 10 epochs,
-# lr 3e-4 decaying linearly, log_std_init -0.5, VecNormalize).
+# of docs/benchmarks.md, "Training budget" (PPO [128, 128], n_steps 256 x 8 envs, batch 256,
+# 10 epochs, lr 3e-4 decaying linearly, log_std_init -0.5, VecNormalize).
 # PPO's escape from the early plateau (standing still / circling, episode return ≈ 150-200) depends on
 # the run: this config (400k steps, seed 0) escaped at ≈ 160k steps; the same config with
 # --timesteps 1000000 (so a slower lr decay, another trajectory) stayed on the plateau for 1M steps.

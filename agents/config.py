@@ -1,0 +1,295 @@
+"""The typed arguments of a training run: YAML configs, command-line arguments, their merge.
+
+Configs (``agents/configs/<algo>_<task>.yaml``, the default for ``--algo`` on the env's task)
+hold the keys of :class:`AgentConfig`; :func:`load_config` reads one and :func:`resolve_run`
+lays the command line (:class:`TrainArgs`) over it. Every dataclass is frozen and checks its
+fields with :mod:`nh_envs.validation` (a message names ``Class.field``); unknown YAML keys
+raise ``TypeError`` naming the file and the valid keys. pyyaml is imported when a file is read.
+
+Seeds: training env ``i`` is seeded ``seed + i``; evaluation episodes use ``eval.seed + k``
+(default :data:`EVAL_SEED` + k), never a training seed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nh_envs.validation import (
+    InvalidTypeError,
+    boolean,
+    integer,
+    known_keys,
+    positive,
+    real,
+)
+
+from .algorithms import check_algo
+from .residual import MAX_SCALE
+
+__all__ = [
+    "NormalizeConfig",
+    "EvalConfig",
+    "ResidualConfig",
+    "AgentConfig",
+    "TrainArgs",
+    "EVAL_SEED",
+    "CONFIG_DIR",
+    "task_of",
+    "default_config_path",
+    "load_config",
+    "resolve_run",
+    "jsonable",
+]
+
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+EVAL_SEED = 1_000_000  # evaluation episodes are seeded from here: never a training seed
+#: the lowest evaluation seed: training envs are seeded ``seed + i`` from the command line's
+#: ``--seed`` (small numbers), so evaluation seeds stay apart from them
+MIN_EVAL_SEED = 10_000
+
+
+@dataclass(frozen=True, slots=True)
+class NormalizeConfig:
+    """``VecNormalize`` settings (``enabled: false`` trains on raw observations)."""
+
+    enabled: bool = True  # wrap the training envs in VecNormalize
+    norm_obs: bool = True  # normalise observations by their running mean and variance
+    norm_reward: bool = True  # scale rewards by the running std of the discounted return
+    clip_obs: float = 10.0  # bound of the normalised observation [std]
+    clip_reward: float = 10.0  # bound of the scaled reward [std]
+
+    def __post_init__(self) -> None:
+        for f in ("enabled", "norm_obs", "norm_reward"):
+            boolean(f"NormalizeConfig.{f}", getattr(self, f))
+        positive("NormalizeConfig.clip_obs", self.clip_obs)
+        positive("NormalizeConfig.clip_reward", self.clip_reward)
+
+
+@dataclass(frozen=True, slots=True)
+class EvalConfig:
+    """The periodic evaluation through :func:`nh_envs.evaluation.evaluate`.
+
+    ``scenarios`` maps a name to env-kwarg overrides on top of the training kwargs (``{}``:
+    the training distribution, on held-out seeds). ``baselines`` are evaluated once at the end
+    on the same episodes, for the card's comparison.
+    """
+
+    freq: int = 50_000  # env steps between evaluations (0: only the final one)
+    episodes: int = 6  # episodes per scenario
+    seed: int = EVAL_SEED  # episode k of a scenario is seeded seed + k (>= MIN_EVAL_SEED)
+    scenarios: dict[str, dict[str, Any]] = field(default_factory=lambda: {"heldout": {}})
+    baselines: tuple[str, ...] = ()  # baseline names (baselines.BASELINES) for comparison
+
+    def __post_init__(self) -> None:
+        integer("EvalConfig.freq", self.freq, lo=0)
+        integer("EvalConfig.episodes", self.episodes, lo=1)
+        integer("EvalConfig.seed", self.seed, lo=MIN_EVAL_SEED)
+        if not self.scenarios:
+            raise ValueError("EvalConfig.scenarios must name at least one scenario")
+        if isinstance(self.baselines, str):
+            raise InvalidTypeError(
+                f"EvalConfig.baselines must be a list of baseline names, got {self.baselines!r}"
+            )
+        object.__setattr__(self, "baselines", tuple(self.baselines))
+
+
+@dataclass(frozen=True, slots=True)
+class ResidualConfig:
+    """A residual agent: ``ResidualWrapper(env, baseline, scale, gains)`` around every env."""
+
+    baseline: str = "backstepping"  # the baseline the agent corrects (baselines.BASELINES)
+    scale: float = 0.3  # bound of the correction [fraction of the torque limit τ_max]
+    gains: dict[str, Any] = field(default_factory=dict)  # the baseline's gain overrides
+
+    def __post_init__(self) -> None:
+        real("ResidualConfig.scale", self.scale, lo=0.0, hi=MAX_SCALE)
+
+
+@dataclass(frozen=True, slots=True)
+class AgentConfig:
+    """One (algorithm, task) configuration: the YAML file's keys."""
+
+    algo: str = "ppo"  # one of agents.algorithms.ALGOS
+    timesteps: int = 500_000  # env steps of training (all envs together)
+    n_envs: int = 8  # in-process training envs (DummyVecEnv)
+    env_kwargs: dict[str, Any] = field(default_factory=dict)  # gym.make kwargs of the envs
+    hyperparams: dict[str, Any] = field(default_factory=dict)  # the SB3 algorithm's kwargs
+    normalize: NormalizeConfig = field(default_factory=NormalizeConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    residual: ResidualConfig | None = None  # None: a plain agent
+    checkpoint_freq: int = 100_000  # env steps between checkpoints (0: none)
+    #: potential-based shaping added to the env's reward in training only (Ng, Harada & Russell
+    #: 1999: F = γ Φ(s') − Φ(s) leaves the optimal policy unchanged), Φ = −distance · ρ with ρ
+    #: the env's ``position_error`` [m] (``distance`` [1/m]); ``None``: the env's reward as is
+    reward_shaping: dict[str, float] | None = None
+    notes: str = ""  # free text, recorded in the card
+
+    def __post_init__(self) -> None:
+        check_algo("AgentConfig.algo", self.algo)
+        integer("AgentConfig.timesteps", self.timesteps, lo=1)
+        integer("AgentConfig.n_envs", self.n_envs, lo=1)
+        integer("AgentConfig.checkpoint_freq", self.checkpoint_freq, lo=0)
+        if self.reward_shaping is not None:
+            shaping = known_keys("AgentConfig.reward_shaping", self.reward_shaping, ["distance"])
+            real("AgentConfig.reward_shaping.distance", shaping.get("distance", 0.0), unit="1/m")
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], where: str = "config") -> AgentConfig:
+        """The config of a YAML mapping (``where`` names it in errors, e.g. the file)."""
+        d = known_keys(where, data, _names(cls))
+        if "normalize" in d:
+            nz = known_keys(f"{where}.normalize", d["normalize"] or {}, _names(NormalizeConfig))
+            d["normalize"] = NormalizeConfig(**nz)
+        if "eval" in d:
+            ev = known_keys(f"{where}.eval", d["eval"] or {}, _names(EvalConfig))
+            d["eval"] = EvalConfig(**ev)
+        if d.get("reward_shaping") is not None:
+            rs = known_keys(f"{where}.reward_shaping", d["reward_shaping"], ["distance"])
+            distance = real(f"{where}.reward_shaping.distance", rs.get("distance", 0.0))
+            d["reward_shaping"] = {"distance": distance}
+        if d.get("residual") is not None:
+            res = known_keys(f"{where}.residual", d["residual"], _names(ResidualConfig))
+            d["residual"] = ResidualConfig(**res)
+        return cls(**d)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The config as JSON (the card's ``config``)."""
+        return jsonable(dataclasses.asdict(self))
+
+
+def _names(cls: type) -> list[str]:
+    return [f.name for f in dataclasses.fields(cls)]
+
+
+@dataclass(frozen=True, slots=True)
+class TrainArgs:
+    """The arguments of one training run (``nh-envs train``'s options; ``None``: the config's)."""
+
+    algo: str  # one of agents.algorithms.ALGOS
+    env: str = "nh_envs/Tracking-v0"  # a registered nh_envs id
+    env_kwargs: dict[str, Any] = field(default_factory=dict)  # over the config's env_kwargs
+    config: str | None = None  # YAML path; None: agents/configs/<algo>_<task>.yaml if present
+    timesteps: int | None = None  # env steps of training
+    seed: int = 0  # training env i is seeded seed + i; SB3 and torch are seeded seed
+    out: str = "runs/agent"  # output directory
+    n_envs: int | None = None  # in-process training envs
+    eval_freq: int | None = None  # env steps between evaluations (0: only the final one)
+    eval_episodes: int | None = None  # episodes per evaluation scenario
+    residual: str | None = None  # baseline name: train a residual agent
+    residual_scale: float | None = None  # the correction's bound [fraction of τ_max]
+    checkpoint_freq: int | None = None  # env steps between checkpoints (0: none)
+    checkpoint_dir: str | None = None  # default: <out>/checkpoints
+    tensorboard: bool = False  # log to <out>/tb
+    progress_bar: bool = True  # SB3's progress bar
+    name: str | None = None  # the agent's name (default: the out directory's name)
+    argv: tuple[str, ...] | None = None  # the command line, for the card (None: sys.argv)
+
+    def __post_init__(self) -> None:
+        check_algo("TrainArgs.algo", self.algo)
+        if not isinstance(self.env_kwargs, Mapping):
+            raise InvalidTypeError(
+                f"TrainArgs.env_kwargs (--env-kwargs) must be a dict (a JSON object), "
+                f"got {self.env_kwargs!r}"
+            )
+        integer("TrainArgs.seed", self.seed, lo=0)
+        for f, lo in (("timesteps", 1), ("n_envs", 1), ("eval_episodes", 1)):
+            if getattr(self, f) is not None:
+                integer(f"TrainArgs.{f}", getattr(self, f), lo=lo)
+        for f in ("eval_freq", "checkpoint_freq"):
+            if getattr(self, f) is not None:
+                integer(f"TrainArgs.{f}", getattr(self, f), lo=0)
+        if self.residual_scale is not None:
+            real("TrainArgs.residual_scale", self.residual_scale, lo=0.0, hi=MAX_SCALE)
+        boolean("TrainArgs.tensorboard", self.tensorboard)
+        boolean("TrainArgs.progress_bar", self.progress_bar)
+
+
+def task_of(env_id: str) -> str:
+    """The task of a registered id (``nh_envs/Tracking-v0`` -> ``tracking``)."""
+    import nh_envs
+
+    kw = nh_envs.ENV_IDS.get(env_id)
+    if kw is None:
+        raise ValueError(f"unknown env id {env_id!r}; registered: {sorted(nh_envs.ENV_IDS)}")
+    return str(kw.get("task", "tracking"))
+
+
+def default_config_path(algo: str, task: str) -> Path:
+    """The shipped config of (algo, task): ``agents/configs/<algo>_<task>.yaml``."""
+    return CONFIG_DIR / f"{algo}_{task}.yaml"
+
+
+def load_config(path: str | os.PathLike[str] | None, algo: str, task: str) -> AgentConfig:
+    """The config at ``path`` (or the shipped default for (algo, task), or the defaults)."""
+    import yaml
+
+    p = Path(path) if path is not None else default_config_path(algo, task)
+    if path is None and not p.is_file():
+        return AgentConfig(algo=algo)
+    if not p.is_file():
+        raise FileNotFoundError(f"config {p}: no such file (shipped configs: {CONFIG_DIR})")
+    try:
+        data = yaml.safe_load(p.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ValueError(f"config {p}: invalid YAML ({exc})") from None
+    if not isinstance(data, Mapping):
+        raise ValueError(f"config {p}: expected a mapping of keys, got {type(data).__name__}")
+    cfg = AgentConfig.from_dict(data, where=f"config {p}")
+    if cfg.algo != algo:
+        raise ValueError(f"config {p} is for algo {cfg.algo!r}, but --algo is {algo!r}")
+    return cfg
+
+
+def resolve_run(args: TrainArgs) -> tuple[AgentConfig, dict[str, Any], str]:
+    """The effective config (file + command line), env kwargs and task of a run."""
+    task = task_of(args.env)
+    cfg = load_config(args.config, args.algo, task)
+    over: dict[str, Any] = {}
+    if args.timesteps is not None:
+        over["timesteps"] = int(args.timesteps)
+    if args.n_envs is not None:
+        over["n_envs"] = int(args.n_envs)
+    if args.checkpoint_freq is not None:
+        over["checkpoint_freq"] = int(args.checkpoint_freq)
+    ev = cfg.eval
+    if args.eval_freq is not None:
+        ev = dataclasses.replace(ev, freq=int(args.eval_freq))
+    if args.eval_episodes is not None:
+        ev = dataclasses.replace(ev, episodes=int(args.eval_episodes))
+    over["eval"] = ev
+    if args.residual is not None:
+        res = cfg.residual or ResidualConfig()
+        res = dataclasses.replace(res, baseline=args.residual)
+        over["residual"] = res
+    if args.residual_scale is not None:
+        cur: ResidualConfig | None = over.get("residual", cfg.residual)
+        if cur is None:
+            raise ValueError("--residual-scale needs --residual BASELINE (or a residual config)")
+        over["residual"] = dataclasses.replace(cur, scale=float(args.residual_scale))
+    cfg = dataclasses.replace(cfg, **over)
+    env_kwargs = {**cfg.env_kwargs, **args.env_kwargs}  # the command line's over the config's
+    return cfg, env_kwargs, task
+
+
+def jsonable(x: Any) -> Any:
+    """``x`` as JSON values (numpy scalars as numbers, non-finite floats as null, tuples as
+    lists, anything else as its repr)."""
+    if isinstance(x, Mapping):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, (str, int, float, bool)) or x is None:
+        return x
+    return repr(x)

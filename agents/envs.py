@@ -1,0 +1,151 @@
+"""The training envs: ``gym.make`` of the id, the residual wrapper, reward shaping, lean infos.
+
+:func:`make_training_venv` builds what an agent trains on: ``n_envs`` in-process envs
+(SB3's ``DummyVecEnv``; env ``i`` gets the ``i``-th seed SB3 hands out, ``seed + i``), each
+
+    gym.make(env_id, **env_kwargs) -> [ResidualWrapper] -> [DistanceShaping] -> LeanInfo -> Monitor
+
+and ``VecNormalize`` over them when the config asks for it. The wrappers are used in training
+only: the evaluation (:mod:`agents.evaluation`) runs the env's own reward and infos.
+stable-baselines3 is imported inside the functions.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+
+from .config import AgentConfig, ResidualConfig
+
+__all__ = [
+    "LeanInfo",
+    "DistanceShaping",
+    "make_env_fn",
+    "make_training_venv",
+    "training_randomize",
+    "monitor_rows",
+    "TRAINING_INFO_KEYS",
+]
+
+#: the info keys training keeps (the Monitor and the shaping read only these)
+TRAINING_INFO_KEYS = ("position_error", "heading_error", "numerical_failure")
+
+
+class LeanInfo(gym.Wrapper[Any, Any, Any, Any]):
+    """Keeps only the scalar info keys in training: SB3's ``DummyVecEnv`` deep-copies every
+    step's infos, and the full measurement dict made that ≈ 10 % of a PPO run."""
+
+    def reset(self, **kw: Any) -> Any:
+        obs, info = self.env.reset(**kw)
+        return obs, {k: info[k] for k in TRAINING_INFO_KEYS if k in info}
+
+    def step(self, action: Any) -> Any:
+        obs, r, term, trunc, info = self.env.step(action)
+        return obs, r, term, trunc, {k: info[k] for k in TRAINING_INFO_KEYS if k in info}
+
+
+class DistanceShaping(gym.Wrapper[Any, Any, Any, Any]):
+    """Potential-based shaping F = γ Φ(s') − Φ(s), Φ = −k ρ with ρ the env's
+    ``position_error`` [m] and Φ(terminal) = 0 (Ng, Harada & Russell 1999: the optimal policy
+    is unchanged; ``AgentConfig.reward_shaping``)."""
+
+    def __init__(self, env: gym.Env[Any, Any], k: float, gamma: float) -> None:
+        super().__init__(env)
+        self.k = k  # the potential's slope [1/m]
+        self.gamma = gamma  # the discount factor of the trained algorithm
+        self._phi = 0.0
+
+    def reset(self, **kw: Any) -> Any:
+        obs, info = self.env.reset(**kw)
+        self._phi = -self.k * float(info["position_error"])
+        return obs, info
+
+    def step(self, action: Any) -> Any:
+        obs, r, term, trunc, info = self.env.step(action)
+        err = info.get("position_error", math.nan)
+        if math.isfinite(err):
+            phi = 0.0 if term else -self.k * float(err)  # Φ(terminal) = 0
+            r = float(r) + self.gamma * phi - self._phi
+            self._phi = phi
+        return obs, r, term, trunc, info
+
+
+def make_env_fn(
+    env_id: str,
+    env_kwargs: Mapping[str, Any],
+    residual: ResidualConfig | None,
+    shaping: Mapping[str, float] | None = None,
+    gamma: float = 0.99,
+) -> Any:
+    """A thunk for one training env (a ``Monitor``-wrapped ``gym.make``, residual if asked)."""
+
+    def thunk() -> Any:
+        from stable_baselines3.common.monitor import Monitor
+
+        import nh_envs  # noqa: F401  (registers the ids)
+
+        env = gym.make(env_id, disable_env_checker=True, **dict(env_kwargs))
+        if residual is not None:
+            from .residual import ResidualWrapper
+
+            env = ResidualWrapper(env, residual.baseline, residual.scale, residual.gains)
+        if shaping:
+            env = DistanceShaping(env, float(shaping["distance"]), gamma)
+        return Monitor(LeanInfo(env))
+
+    return thunk
+
+
+def make_training_venv(
+    env_id: str, env_kwargs: Mapping[str, Any], cfg: AgentConfig, gamma: float
+) -> Any:
+    """``cfg.n_envs`` training envs in a ``DummyVecEnv``, under ``VecNormalize`` if enabled."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    venv: Any = DummyVecEnv(
+        [
+            make_env_fn(env_id, env_kwargs, cfg.residual, cfg.reward_shaping, gamma)
+            for _ in range(cfg.n_envs)
+        ]
+    )
+    nz = cfg.normalize
+    if nz.enabled:
+        venv = VecNormalize(
+            venv,
+            norm_obs=nz.norm_obs,
+            norm_reward=nz.norm_reward,
+            clip_obs=nz.clip_obs,
+            clip_reward=nz.clip_reward,
+            gamma=gamma,
+        )
+    return venv
+
+
+def training_randomize(venv: Any) -> Any:
+    """The randomization ranges of the training envs (``None`` if the env has none)."""
+    base = venv.venv if hasattr(venv, "venv") else venv
+    try:
+        return base.envs[0].unwrapped.randomize
+    except AttributeError:
+        return None
+
+
+def monitor_rows(venv: Any) -> list[tuple[int, float]]:
+    """(cumulative env steps at the episode's end, return) of every finished training episode,
+    in the order they ended (the ``Monitor`` of each training env)."""
+    base = venv.venv if hasattr(venv, "venv") else venv
+    eps: list[tuple[float, int, float]] = []
+    for env in base.envs:
+        for r, ln, t in zip(
+            env.get_episode_rewards(), env.get_episode_lengths(), env.get_episode_times()
+        ):
+            eps.append((t, int(ln), float(r)))
+    eps.sort()
+    rows, total = [], 0
+    for _, ln, r in eps:
+        total += ln
+        rows.append((total, r))
+    return rows
