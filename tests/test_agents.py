@@ -334,3 +334,43 @@ def test_reward_shaping_is_potential_based():
         prev = rho
     with pytest.raises(TypeError, match="reward_shaping got unknown"):
         AgentConfig.from_dict({"reward_shaping": {"heading": 1.0}})
+
+
+def test_invalid_arguments_name_the_class_and_field(tmp_path):
+    from agents.config import EvalConfig, NormalizeConfig, ResidualConfig
+
+    cases = [
+        (lambda: AgentConfig(timesteps=0), ValueError, r"AgentConfig\.timesteps"),
+        (lambda: AgentConfig(algo="a2c"), ValueError, r"AgentConfig\.algo"),
+        (lambda: AgentConfig(n_envs=2.0), TypeError, r"AgentConfig\.n_envs"),
+        (lambda: AgentConfig(checkpoint_freq=-1), ValueError, r"AgentConfig\.checkpoint_freq"),
+        (lambda: EvalConfig(seed=5), ValueError, r"EvalConfig\.seed"),
+        (lambda: EvalConfig(episodes=0), ValueError, r"EvalConfig\.episodes"),
+        (lambda: EvalConfig(scenarios={}), ValueError, r"EvalConfig\.scenarios"),
+        (lambda: EvalConfig(baselines="backstepping"), TypeError, r"EvalConfig\.baselines"),
+        (lambda: NormalizeConfig(clip_obs=0.0), ValueError, r"NormalizeConfig\.clip_obs"),
+        (lambda: NormalizeConfig(enabled="yes"), TypeError, r"NormalizeConfig\.enabled"),
+        (lambda: ResidualConfig(scale=3.0), ValueError, r"ResidualConfig\.scale"),
+        (lambda: TrainArgs(algo="a2c"), ValueError, r"TrainArgs\.algo"),
+        (lambda: TrainArgs(algo="ppo", seed=-1), ValueError, r"TrainArgs\.seed"),
+        (lambda: TrainArgs(algo="ppo", env_kwargs=[1]), TypeError, r"TrainArgs\.env_kwargs"),
+        (lambda: TrainArgs(algo="ppo", timesteps=0), ValueError, r"TrainArgs\.timesteps"),
+        (lambda: TrainArgs(algo="ppo", residual_scale=-0.1), ValueError, "residual_scale"),
+        (
+            lambda: AgentConfig.from_dict({"eval": {"frequency": 1}}, where="config x.yaml"),
+            TypeError,
+            r"config x\.yaml\.eval got unknown key\(s\) \['frequency'\]",
+        ),
+        (
+            lambda: AgentConfig.from_dict({"normalize": {"clip": 1}}),
+            TypeError,
+            r"config\.normalize got unknown",
+        ),
+    ]
+    for make, exc, match in cases:
+        with pytest.raises(exc, match=match):
+            make()
+    p = tmp_path / "bad.yaml"
+    p.write_text("algo: ppo\nresidual: {baseline: backstepping, scaling: 0.1}\n")
+    with pytest.raises(TypeError, match=r"bad\.yaml\.residual got unknown"):
+        load_config(p, "ppo", "tracking")
