@@ -27,6 +27,7 @@ from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
+from nh_envs.errors import NotApplicableError as _NotApplicable
 from nh_envs.params import RobotParams, get_robot
 
 __all__ = [
@@ -39,7 +40,7 @@ __all__ = [
 ]
 
 
-class NotApplicableError(ValueError):
+class NotApplicableError(_NotApplicable):
     """The baseline cannot run this env (wrong task or observation mode)."""
 
 
