@@ -414,9 +414,14 @@ _SUMMARY_KEYS = (
 def evaluate_scenarios(
     policy: Any, env_id: str, train_kwargs: Mapping[str, Any], ev: EvalConfig
 ) -> dict[str, dict[str, float]]:
-    """Mean metrics per evaluation scenario (``nh_envs.evaluation.evaluate``, held-out seeds)."""
+    """Mean metrics per evaluation scenario (``nh_envs.evaluation.evaluate``, held-out seeds);
+    ``policy`` is a policy or a baseline's name."""
     from nh_envs.evaluation import evaluate
 
+    if isinstance(policy, str):
+        from baselines.plugin import BaselineFactory
+
+        policy = BaselineFactory(policy)
     out: dict[str, dict[str, float]] = {}
     for name, over in ev.scenarios.items():
         kw = _merge(train_kwargs, over or {})

@@ -132,7 +132,7 @@ def test_save_load_predict_round_trip(tmp_path):
     single, _ = pol.predict(obs)
     assert single.shape == (2,)
     # it plugs into the evaluation harness by path
-    from nh_envs.evaluation import evaluate
+    from nh_envs.bench import evaluate
 
     res = evaluate(str(out), "nh_envs/Tracking-v0", ENV_KW, episodes=2, seed=1_000_000)
     assert [e.status for e in res.episodes] in (
@@ -296,8 +296,8 @@ def test_shipped_agents_load_and_run_the_smoke_suite():
     ships = agents.shipped()
     if not ships:
         pytest.skip("no shipped agents in agents/pretrained yet")
-    from nh_envs.evaluation import evaluate
-    from nh_envs.suites import get_suite
+    from nh_envs.bench import evaluate
+    from nh_envs.bench.suites import get_suite
 
     smoke = get_suite("smoke")
     for name, path in ships.items():

@@ -9,8 +9,8 @@ import sys
 
 import pytest
 
-from nh_envs.cli import main
-from nh_envs.suites import get_suite
+from nh_envs.bench.cli import main
+from nh_envs.bench.suites import get_suite
 
 TRACK = "nh_envs/Tracking-v0"
 

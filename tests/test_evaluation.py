@@ -1,10 +1,9 @@
-"""nh_envs.metrics on hand-made series with known answers; nh_envs.evaluation (determinism,
-serial == parallel, failures kept, not applicable, the wrap_env hook, errors); suites and the
-leaderboard's aggregation and ranking."""
+"""nh_envs.evaluation.metrics on hand-made series with known answers; nh_envs.evaluation
+(determinism, serial == parallel, failures kept, not applicable, the wrap_env hook, errors),
+by name through nh_envs.bench.evaluate; the core's refusal of names; plots from series."""
 
 from __future__ import annotations
 
-import json
 import math
 
 import gymnasium as gym
@@ -12,18 +11,13 @@ import numpy as np
 import pytest
 
 import nh_envs  # noqa: F401  (registers the ids)
-from nh_envs import metrics as M
+from nh_envs import evaluation
+from nh_envs.bench import evaluate  # the core's evaluate, also by name
+from nh_envs.bench.policies import resolve_policy
 from nh_envs.env import MEASUREMENT_NAMES
-from nh_envs.evaluation import SERIES_KEYS, EpisodeResult, evaluate
-from nh_envs.leaderboard import aggregate, summary
-from nh_envs.policies import NotApplicableError, resolve_policy
-from nh_envs.suites import (
-    EVAL_SEED_BASE,
-    Scenario,
-    get_suite,
-    load_suite,
-    validate_suite,
-)
+from nh_envs.errors import NotApplicableError
+from nh_envs.evaluation import SERIES_KEYS
+from nh_envs.evaluation import metrics as M
 
 SHORT = {"duration": 2.0}
 
@@ -274,127 +268,62 @@ def test_clear_errors_on_bad_input():
         evaluate(BadMode(), "nh_envs/Tracking-v0")
 
 
-# -- suites ------------------------------------------------------------------------------------
-def test_default_suite_covers_benchmarks_md():
-    rows = get_suite("default")
-    groups = {sc.group for sc in rows}
-    assert {
-        "paper",
-        "reference",
-        "slip",
-        "payload",
-        "geometry",
-        "disturbance",
-        "noise",
-        "path",
-        "parking",
-    } <= groups
-    paper_ids = {sc.env_id for sc in rows if sc.group == "paper"}
-    assert {
-        "nh_envs/DongXu2001-v0",
-        "nh_envs/FierroLewis1997Line-v0",
-        "nh_envs/FierroLewis1997Vertical-v0",
-        "nh_envs/FierroLewis1997Parking-v0",
-        "nh_envs/Lang2013EKF-v0",
-        "nh_envs/SlipLemniscate2021-v0",
-    } <= paper_ids
-    refs = {sc.env_kwargs.get("reference") for sc in rows if sc.group == "reference"}
-    assert {"circle", "lemniscate", "figure_eight", "random_spline"} <= refs
-    slip = [
-        (sc.env_kwargs["epsilon"], sc.env_kwargs.get("grip")) for sc in rows if sc.group == "slip"
-    ]
-    for eps in (1e-4, 1e-3, 1e-2):
-        assert (eps, None) in slip and any(e == eps and g is not None for e, g in slip)
-    payload = [sc for sc in rows if sc.group == "payload"]
-    assert all(sc.env_kwargs["mismatch"] == {"mass": 1.5, "inertia": 1.5} for sc in payload)
-    geo = [sc.env_kwargs["mismatch"] for sc in rows if sc.group == "geometry"]
-    assert all(abs(v - 1.0) == pytest.approx(0.1) for g in geo for v in g.values())
-    # held-out evaluation seeds (training/tuning seeds are below EVAL_SEED_BASE)
-    assert all(s >= EVAL_SEED_BASE for sc in rows for s in sc.seeds)
-    assert all(
-        sc.env_kwargs["seed"] >= 9000
-        for sc in rows
-        if sc.env_kwargs.get("reference") == "random_spline"
+# -- the core runs factories and predict objects; names belong to the bench layer -------------
+def test_the_core_refuses_names_and_runs_factories():
+    from baselines.plugin import BaselineFactory
+
+    with pytest.raises(TypeError, match=r"nh_envs\.bench\.evaluate"):
+        evaluation.evaluate("backstepping", "nh_envs/Tracking-v0", SHORT, episodes=1)
+    core = evaluation.evaluate(
+        BaselineFactory("backstepping"), "nh_envs/Tracking-v0", SHORT, episodes=2, seed=3
     )
-    smoke = get_suite("smoke")
-    assert 0 < len(smoke) < len(rows)
+    named = evaluate("backstepping", "nh_envs/Tracking-v0", SHORT, episodes=2, seed=3)
+    assert core.policy == named.policy == "backstepping"
+    assert _metrics_wo_cost(core) == _metrics_wo_cost(named)
 
 
-def test_every_default_scenario_builds():
-    validate_suite(get_suite("default"), check_envs=True)
+class _Factory:
+    """A policy factory of the protocol: a fresh ConstantPolicy per episode."""
+
+    name = "const_factory"
+    observation_mode = "task"
+    tasks = ("tracking",)
+
+    def __init__(self):
+        self.built = 0
+
+    def build(self, env):
+        self.built += 1
+        return ConstantPolicy()
 
 
-def test_suite_files_and_errors(tmp_path):
-    rows = [
-        {
-            "name": "a",
-            "env_id": "nh_envs/Tracking-v0",
-            "env_kwargs": {"duration": 1.0},
-            "seeds": [1000, 1001],
-        }
-    ]
-    p = tmp_path / "s.json"
-    p.write_text(json.dumps(rows))
-    (sc,) = load_suite(p)
-    assert sc.seeds == (1000, 1001) and sc.env_kwargs == {"duration": 1.0}
-    y = tmp_path / "s.yaml"
-    y.write_text("scenarios:\n  - name: b\n    env_id: nh_envs/Parking-v0\n    seeds: [1000]\n")
-    assert get_suite(str(y))[0].name == "b"
-    with pytest.raises(ValueError, match="unknown suite 'nope'"):
-        get_suite("nope")
-    with pytest.raises(FileNotFoundError):
-        get_suite(str(tmp_path / "missing.yaml"))
-    bad = tmp_path / "bad.json"
-    bad.write_text(json.dumps([{"name": "x", "env_id": "nh_envs/Tracking-v0", "sedes": [1]}]))
-    with pytest.raises(ValueError, match="unknown field.*sedes"):
-        get_suite(str(bad))
-    with pytest.raises(ValueError, match="unknown env id"):
-        validate_suite([Scenario("x", "nh_envs/Nope-v0")])
-    with pytest.raises(TypeError, match="scenario 'x'.*bogus"):
-        validate_suite([Scenario("x", "nh_envs/Tracking-v0", {"bogus": 1})], check_envs=True)
-    with pytest.raises(ValueError, match="seeds repeat"):
-        Scenario("x", "nh_envs/Tracking-v0", seeds=(1, 1))
+def test_a_factory_builds_one_policy_per_episode_and_declares_its_tasks():
+    f = _Factory()
+    res = evaluation.evaluate(f, "nh_envs/Tracking-v0", SHORT, episodes=2)
+    assert f.built == 2 and res.policy == "const_factory"
+    assert [e.status for e in res.episodes] == ["ok", "ok"]
+    na = evaluation.evaluate(f, "nh_envs/Parking-v0", SHORT, episodes=1)
+    assert na.episodes[0].status == "not_applicable" and f.built == 2
 
 
-# -- leaderboard aggregation and ranking -------------------------------------------------------
-def _ep(sc, pol, seed, ss, status="ok"):
-    m = {k: 0.0 for k in M.METRICS}
-    m["rmse_pos_ss"] = ss
-    m["failed"] = float(status == "failed")
-    return EpisodeResult(sc, pol, seed, status, m if status in ("ok", "failed") else {})
+def test_a_baseline_not_applicable_error_is_the_core_one():
+    from baselines.base import NotApplicableError as BaselineNotApplicable
+
+    assert issubclass(BaselineNotApplicable, NotApplicableError)
+    assert issubclass(NotApplicableError, ValueError)
 
 
-def test_ranking_failures_first_then_headline_with_ties():
-    scs = [
-        Scenario("s1", "nh_envs/Tracking-v0", seeds=(1, 2)),
-        Scenario("s2", "nh_envs/Tracking-v0", seeds=(1, 2)),
-    ]
-    eps = [
-        _ep("s1", "a", 1, 0.1),
-        _ep("s1", "a", 2, 0.3),  # mean 0.2
-        _ep("s1", "b", 1, 0.01),
-        _ep("s1", "b", 2, 0.01, "failed"),  # small but failed once
-        _ep("s1", "c", 1, 0.2),
-        _ep("s1", "c", 2, 0.2),  # ties with a
-        _ep("s2", "a", 1, 0.5),
-        _ep("s2", "a", 2, 0.5),
-        _ep("s2", "b", 1, 0.1),
-        _ep("s2", "b", 2, 0.1),
-        _ep("s2", "c", 1, 0.0, "not_applicable"),
-        _ep("s2", "c", 2, 0.0, "not_applicable"),
-    ]
-    entries = aggregate(eps, scs, ["a", "b", "c"])
-    rank = {(e.scenario, e.policy): e.rank for e in entries}
-    assert rank[("s1", "a")] == 1.5 and rank[("s1", "c")] == 1.5 and rank[("s1", "b")] == 3.0
-    assert rank[("s2", "b")] == 1.0 and rank[("s2", "a")] == 2.0
-    assert math.isnan(rank[("s2", "c")])
-    cell = {(e.scenario, e.policy): e for e in entries}
-    assert cell[("s2", "c")].status == "n/a" and cell[("s1", "b")].failed == 1
-    assert cell[("s1", "a")].stats["rmse_pos_ss"][0] == pytest.approx(0.2)
-    summ = {r["policy"]: r for r in summary(entries, ["a", "b", "c"])}
-    assert summ["a"]["mean_rank"] == pytest.approx(1.75)
-    assert summ["b"]["mean_rank"] == pytest.approx(2.0) and summ["b"]["wins"] == 1
-    assert summ["c"]["scenarios"] == 1 and summ["c"]["not_applicable"] == 1
+def test_the_core_imports_no_upper_layer():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, nh_envs, nh_envs.evaluation; "
+        "print([m for m in sys.modules if m.split('.')[0] in "
+        "('baselines', 'agents', 'torch', 'stable_baselines3') or m.startswith('nh_envs.bench')])"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
 
 
 class NaNAfter(ConstantPolicy):
@@ -417,7 +346,7 @@ def test_a_non_finite_action_fails_the_episode():
 
 
 def test_plots_from_series(tmp_path, monkeypatch):
-    from nh_envs import plots
+    from nh_envs.bench import plots
 
     res = evaluate(ConstantPolicy(), "nh_envs/Tracking-v0", SHORT, episodes=1)
     series = {"const": res.episodes[0].series}
@@ -436,7 +365,8 @@ def test_harness_imports_no_torch_matplotlib_or_pygame():
     import sys
 
     code = (
-        "import sys, nh_envs.evaluation, nh_envs.leaderboard, nh_envs.cli, nh_envs.suites; "
+        "import sys, nh_envs.evaluation, nh_envs.bench.leaderboard, nh_envs.bench.cli, "
+        "nh_envs.bench.suites; "
         "print([m for m in ('torch', 'stable_baselines3', 'matplotlib', 'pygame', 'pymunk') "
         "if m in sys.modules])"
     )

@@ -395,7 +395,7 @@ def test_determinism_and_pickle_while_in_contact():
 
 # -- suite rows and the leaderboard's sim-to-sim gap ---------------------------------------------
 def test_suite_pymunk_rows_pair_with_rigid_rows():
-    from nh_envs import leaderboard, suites
+    from nh_envs.bench import leaderboard, suites
 
     rows = suites.get_suite("default")
     pairs = leaderboard.sim_to_sim_pairs(rows)
@@ -414,9 +414,9 @@ def test_suite_pymunk_rows_pair_with_rigid_rows():
 
 
 def test_leaderboard_reports_the_sim_to_sim_gap(tmp_path):
-    from nh_envs import leaderboard
-    from nh_envs.policies import resolve_policy
-    from nh_envs.suites import Scenario
+    from nh_envs.bench import leaderboard
+    from nh_envs.bench.policies import resolve_policy
+    from nh_envs.bench.suites import Scenario
 
     kw = {"reference": "circle", "radius": 1.0, "speed": 0.5, "duration": 2.0}
     rig = Scenario("c", "nh_envs/Tracking-v0", kw, (1000, 1001), "reference")

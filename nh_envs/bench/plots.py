@@ -205,7 +205,7 @@ def _plot_scenario(
 def plot_bench(
     res: Any, out_dir: str, *, n_jobs: int = 1, progress: Callable[[int], Any] | None = None
 ) -> list[str]:
-    """Every plot of a :class:`~nh_envs.leaderboard.BenchResult` into ``out_dir``.
+    """Every plot of a :class:`~nh_envs.bench.leaderboard.BenchResult` into ``out_dir``.
 
     Per scenario ``<name>_trajectory.png``, ``<name>_error.png``, ``<name>_torque.png`` (the
     first seed's episode of each policy that ran it), then ``rmse_pos.png`` and

@@ -1,18 +1,19 @@
-"""Scenario suites: data, one row per scenario (benchmarks.md, "The scenario suite").
+"""Scenario suites: data, one row per scenario (docs/benchmarks.md, "The scenario suite").
 
 A :class:`Scenario` is an env id, its kwargs (plant, robot, reference, ε, grip, friction,
 disturbance, the mismatch between the controllers' nominal model and the plant, noise,
 duration) and the seeds it is evaluated on. Suites:
 
-* ``default``: every paper experiment of ``controllers.md`` (their preset ids), the rigid
+* ``default``: every paper experiment of docs/controllers.md (their preset ids), the rigid
   references (circle, lemniscate, figure-eight, held-out random splines), the flexible plant at
   ε ∈ {1e-4, 1e-3, 1e-2} with and without low grip, +50 % payload, wheel radius and half-track
   off by 10 %, bounded disturbance torques, friction, measurement noise, path following,
   parking and the pymunk plant (:data:`PYMUNK_SCENARIOS`). ``make bench`` runs it.
 * ``smoke``: a short subset for CI (seconds per policy).
 
-**Seeds.** Evaluation seeds are >= :data:`EVAL_SEED_BASE` (1000); random-spline references use
-shapes seeded >= 9000. Seeds below 1000 are for tuning and training: never the seeds evaluated.
+**Seeds.** Evaluation seeds are >= :data:`nh_envs.evaluation.EVAL_SEED_BASE` (1000);
+random-spline references use shapes seeded >= 9000. Seeds below 1000 are for tuning and
+training: never the seeds evaluated.
 
 Values the papers leave out (speeds, grip µ_f, disturbance levels) are chosen once here and
 never tuned per policy. A suite can also be a YAML or JSON file: a list of rows with the
@@ -29,23 +30,20 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..evaluation import EVAL_SEED_BASE
+
 __all__ = [
     "Scenario",
     "SUITES",
     "EVAL_SEED_BASE",
     "PYMUNK_SCENARIOS",
-    "PERTURBED_GROUPS",
     "get_suite",
     "load_suite",
     "suite_names",
     "validate_suite",
 ]
 
-#: evaluation seeds start here; tuning and training use seeds below it
-EVAL_SEED_BASE = 1000
 _SEEDS3 = (1000, 1001, 1002)
-#: the groups that count as "perturbed" (benchmarks.md targets for learned agents)
-PERTURBED_GROUPS = ("payload", "geometry", "slip", "disturbance")
 _FIELDS = ("name", "env_id", "env_kwargs", "seeds", "group", "description")
 
 
@@ -103,7 +101,7 @@ _LEM = {"reference": "lemniscate", "scale": 1.5, "period": 30.0}  # peak speed �
 _CIRCLE = {"reference": "circle", "radius": 1.0, "speed": 0.5}
 _D = 20.0  # [s] duration of the generic rows (1000 control steps at dt = 0.02)
 
-#: the experiments of the four papers (controllers.md, last table), through their preset ids
+#: the experiments of the four papers (docs/controllers.md, last table), through their preset ids
 PAPER_SCENARIOS: list[Scenario] = [
     # fixed start, deterministic disturbance: every seed gives the same episode, so one seed
     Scenario(
@@ -112,7 +110,7 @@ PAPER_SCENARIOS: list[Scenario] = [
         {},
         (1000,),
         "paper",
-        "000 §IV: adaptive chained form, circle r = 2, ω = 1, dt = 1 ms",
+        "Dong & Xu (2001), §IV: adaptive chained form, circle r = 2, ω = 1, dt = 1 ms",
     ),
     Scenario(
         "fierro_line",
@@ -120,7 +118,7 @@ PAPER_SCENARIOS: list[Scenario] = [
         {},
         (1000,),
         "paper",
-        "001 §5.3: line with friction and a bounded disturbance",
+        "Fierro & Lewis (1997), §5.3: line with friction and a bounded disturbance",
     ),
     Scenario(
         "fierro_vertical",
@@ -128,7 +126,7 @@ PAPER_SCENARIOS: list[Scenario] = [
         {},
         (1000,),
         "paper",
-        "001 §5.1: vertical line from (2, 2, 0), forward/backward manoeuvres",
+        "Fierro & Lewis (1997), §5.1: vertical line from (2, 2, 0), forward/backward manoeuvres",
     ),
     Scenario(
         "fierro_parking",
@@ -136,7 +134,7 @@ PAPER_SCENARIOS: list[Scenario] = [
         {},
         (1000,),
         "paper",
-        "001 §5.2: point stabilisation at the origin from (−1, 1, 0)",
+        "Fierro & Lewis (1997), §5.2: point stabilisation at the origin from (−1, 1, 0)",
     ),
     # measurement noise / a random start offset: seeds differ
     Scenario(
@@ -145,7 +143,7 @@ PAPER_SCENARIOS: list[Scenario] = [
         {},
         _SEEDS3,
         "paper",
-        "002: P3-AT with nominal r, b off by 10 %, EKF calibration",
+        "Lang (2013): P3-AT with nominal r, b off by 10 %, EKF calibration",
     ),
     Scenario(
         "slip_lemniscate",
@@ -153,7 +151,7 @@ PAPER_SCENARIOS: list[Scenario] = [
         {},
         _SEEDS3,
         "paper",
-        "003 §4: flexible plant ε = 3e-5, lemniscate path at a rising speed",
+        "LAJD (2021), §4: flexible plant ε = 3e-5, lemniscate path at a rising speed",
     ),
     Scenario(
         "slip_lemniscate_eps0",
@@ -161,7 +159,7 @@ PAPER_SCENARIOS: list[Scenario] = [
         {"epsilon": 0.0},
         _SEEDS3,
         "paper",
-        "003 §4's rigid twin: the same preset at ε = 0",
+        "LAJD (2021), §4's rigid twin: the same preset at ε = 0",
     ),
 ]
 
@@ -225,7 +223,7 @@ SLIP_SCENARIOS: list[Scenario] = [
         {"epsilon": 1e-2},
         _SEEDS3,
         "slip",
-        "003 §4's path following at ε = 1e-2 (slip-aware law's regime)",
+        "LAJD (2021), §4's path following at ε = 1e-2 (slip-aware law's regime)",
     ),
     *(
         Scenario(
@@ -287,7 +285,7 @@ DISTURBANCE_SCENARIOS: list[Scenario] = [
             "duration": _D,
         },
         group="disturbance",
-        description="d_v = 1.0 sin 2t N, d_ω = 0.5 cos 3t N m (001's τ_d)",
+        description="d_v = 1.0 sin 2t N, d_ω = 0.5 cos 3t N m (Fierro & Lewis (1997)'s τ_d)",
     ),
     Scenario(
         "disturbance_noise",

@@ -3,7 +3,7 @@
 :func:`run_bench` evaluates every policy on every scenario of a suite (one episode per seed,
 ``n_jobs`` processes), :func:`aggregate` turns the episodes into one :class:`Entry` per
 (scenario, policy): the mean and a 95 % bootstrap interval over the seeds of every metric, and
-the policy's rank in the scenario. Ranking (benchmarks.md: ``rmse_pos_ss`` is the headline):
+the policy's rank in the scenario. Ranking (docs/benchmarks.md: ``rmse_pos_ss`` is the headline):
 among the policies that can run the scenario, fewer failed episodes first, then the smaller
 mean ``rmse_pos_ss``; ties share the average rank. The summary gives each policy's mean rank
 over the scenarios it was ranked in (with that count, its wins and its failed episodes).
@@ -24,9 +24,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from . import metrics as _m
-from .evaluation import EpisodeResult, iter_jobs, run_jobs
-from .policies import PolicySpec
+from ..evaluation import EpisodeResult, iter_jobs, run_jobs
+from ..evaluation import metrics as _m
 from .suites import Scenario
 
 __all__ = [
@@ -82,7 +81,7 @@ class Entry:
 class BenchResult:
     suite: str
     scenarios: list[Scenario]
-    policies: list[PolicySpec]
+    policies: list[Any]  # policy factories (nh_envs.evaluation.policy)
     episodes: list[EpisodeResult]
     entries: list[Entry]
     wall_time_s: float
@@ -234,7 +233,7 @@ def sim_to_sim_gap(
 def run_bench(
     suite: str,
     scenarios: Sequence[Scenario],
-    policies: Sequence[PolicySpec],
+    policies: Sequence[Any],
     *,
     n_jobs: int = 1,
     progress: Callable[[int], Any] | None = None,
@@ -460,6 +459,12 @@ def _versions() -> dict[str, str]:
     return out
 
 
+def _source(policy: Any) -> str:
+    """What run.json records as a policy's source: a name or path, else a type name."""
+    src = getattr(policy, "source", policy)
+    return src if isinstance(src, str) else type(src).__name__
+
+
 def write_run_json(
     res: BenchResult, path: str, command: str, argv: Sequence[str], n_jobs: int
 ) -> None:
@@ -475,10 +480,10 @@ def write_run_json(
         "policies": [
             {
                 "name": p.name,
-                "kind": p.kind,
+                "kind": getattr(p, "kind", type(p).__name__),
                 "observation_mode": p.observation_mode,
                 "tasks": None if p.tasks is None else list(p.tasks),
-                "source": p.source if isinstance(p.source, str) else type(p.source).__name__,
+                "source": _source(p),
             }
             for p in res.policies
         ],

@@ -1,0 +1,55 @@
+"""The baselines as installed policies: the entry point ``baselines`` of ``nh_envs.policies``.
+
+``nh-envs list``, ``eval`` and ``bench`` find the baselines through :data:`plugin` (declared in
+pyproject.toml); :class:`BaselineFactory` is the picklable recipe the evaluator runs: it builds
+``make_baseline(name, env, **gains)`` for every episode, from the env's nominal robot and dt.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from .base import BASELINES, make_baseline
+
+__all__ = ["BaselineFactory", "BaselinesPlugin", "plugin"]
+
+
+@dataclass(frozen=True)
+class BaselineFactory:
+    """A policy factory (``nh_envs.evaluation.policy``) of the baseline ``name``."""
+
+    name: str
+    gains: tuple[tuple[str, Any], ...] = ()  # keyword arguments of the controller, sorted
+    observation_mode: str = field(init=False)
+    tasks: tuple[str, ...] | None = field(init=False)
+    kind = "baseline"
+
+    def __post_init__(self) -> None:
+        if self.name not in BASELINES:  # importing baselines registered every controller
+            raise ValueError(f"unknown baseline {self.name!r}; choose one of {sorted(BASELINES)}")
+        cls = BASELINES[self.name]
+        object.__setattr__(self, "observation_mode", str(cls.observation_mode))
+        object.__setattr__(self, "tasks", tuple(cls.tasks))
+
+    @property
+    def source(self) -> str:
+        return self.name
+
+    def build(self, env: Any) -> Any:
+        return make_baseline(self.name, env, **dict(self.gains))
+
+
+class BaselinesPlugin:
+    """``names()`` and ``get(name, **gains)`` of every registered baseline."""
+
+    details = True  # nh-envs list prints each baseline's tasks and observation
+
+    def names(self) -> list[str]:
+        return sorted(BASELINES)
+
+    def get(self, name: str, **gains: Any) -> BaselineFactory:
+        return BaselineFactory(name, tuple(sorted(gains.items())))
+
+
+plugin = BaselinesPlugin()

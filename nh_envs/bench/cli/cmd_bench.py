@@ -1,0 +1,119 @@
+"""``nh-envs bench``: a suite x policies -> leaderboard.csv, leaderboard.md, run.json, plots."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from .arguments import add_n_jobs
+from .common import CLIError, progress_bar
+
+HELP = "run a suite and write the leaderboard"
+DESCRIPTION = (
+    "Evaluate policies on a scenario suite and write "
+    "leaderboard.csv, leaderboard.md, run.json and PNG plots."
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--suite", default="default", help="suite name or .yaml/.json file")
+    p.add_argument(
+        "--policies",
+        default="all",
+        help="'all' (baselines + shipped agents), 'baselines', 'agents' or a "
+        "comma-separated list of names/paths",
+    )
+    p.add_argument("--out", default="results", help="output folder (default results/)")
+    add_n_jobs(p, default=max(1, os.cpu_count() or 1), help="processes (default: every core)")
+    p.add_argument("--scenarios", default=None, help="comma-separated subset of the suite")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+
+
+def select_policies(text: str) -> tuple[list[Any], list[str]]:
+    """``--policies``: ``all``, a group (``baselines``, ``agents``, a third-party package's) or
+    a comma-separated list of names and paths; and the notes on skipped groups."""
+    from ..policies import all_policies, provider, resolve_policies
+
+    notes: list[str] = []
+    group = provider(text) if text != "all" else None
+    if text == "all":
+        specs, notes = all_policies()
+    elif group is not None:
+        ok, note = group.status()
+        if not ok:
+            raise CLIError(f"--policies {text}: {note}")
+        specs = [group.get(n) for n in group.names()]
+    else:
+        names = [t.strip() for t in text.split(",") if t.strip()]
+        if not names:
+            raise CLIError("--policies is empty; give 'all', 'baselines', 'agents' or names")
+        specs = resolve_policies(names)
+    if not specs:
+        raise CLIError(f"--policies {text!r} selects no policy (see nh-envs list)")
+    return specs, notes
+
+
+def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
+    from ..leaderboard import run_bench, write_results
+    from ..suites import get_suite, validate_suite
+
+    scenarios = get_suite(args.suite)
+    if args.scenarios:
+        want = [s.strip() for s in args.scenarios.split(",") if s.strip()]
+        names = {s.name for s in scenarios}
+        unknown = [w for w in want if w not in names]
+        if unknown:
+            raise CLIError(
+                f"--scenarios: unknown scenario(s) {unknown} in suite "
+                f"{args.suite!r}; choose from {sorted(names)}"
+            )
+        scenarios = [s for s in scenarios if s.name in want]
+    specs, notes = select_policies(args.policies)
+    validate_suite(scenarios, check_envs=True)  # a bad kwarg fails now, naming the scenario
+    for n in notes:
+        print(f"note: {n}", file=sys.stderr)
+    n_jobs = args.n_jobs
+    n_eps = sum(len(sc.seeds) for sc in scenarios) * len(specs)
+    print(
+        f"bench: suite {args.suite!r}: {len(scenarios)} scenarios x {len(specs)} policies "
+        f"({', '.join(s.name for s in specs)}), {n_eps} episodes on {n_jobs} process(es)",
+        file=sys.stderr,
+    )
+    bar = progress_bar(n_eps, "episodes", "ep")
+    try:
+        res = run_bench(
+            args.suite, scenarios, specs, n_jobs=n_jobs, progress=bar.update, notes=notes
+        )
+    finally:
+        bar.close()
+    plotted = {e.scenario for e in res.episodes if e.series is not None and e.applicable}
+    pbar = progress_bar(len(plotted) if not args.no_plots else 0, "plots", "scenario")
+    try:
+        paths = write_results(
+            res,
+            args.out,
+            command=shlex.join(["nh-envs", *argv]),
+            argv=list(sys.argv),
+            n_jobs=n_jobs,
+            plots=not args.no_plots,
+            progress=pbar.update,
+        )
+    finally:
+        pbar.close()
+    print(
+        f"wrote {paths['csv']}, {paths['md']}, {paths['run']} and {len(paths['plots'])} "
+        f"plots in {res.wall_time_s:.0f} s of evaluation",
+        file=sys.stderr,
+    )
+    if res.errors:
+        print(
+            f"error: {len(res.errors)} episode(s) raised; first: {res.errors[0].scenario} / "
+            f"{res.errors[0].policy}: {res.errors[0].reason} (all in {paths['run']})",
+            file=sys.stderr,
+        )
+        return 1
+    return 0

@@ -1,0 +1,80 @@
+"""``nh-envs list``: env ids, the installed policies (per group) and the suites."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from typing import Any
+
+from .arguments import add_json
+
+HELP = "env ids, baselines, agents and suites"
+DESCRIPTION = "List the env ids, baselines, shipped agents and suites."
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_json(p, help="print JSON")
+
+
+def _groups() -> list[tuple[str, bool, list[Any], str]]:
+    """``(group, details, entries, note)`` per policy group: entries are dicts (name, tasks,
+    observation_mode) for a group with details, else names; ``note`` says why it is empty."""
+    from ..policies import providers
+
+    out: list[tuple[str, bool, list[Any], str]] = []
+    for p in providers():
+        ok, note = p.status()
+        if not ok:
+            out.append((p.group, False, [], note))
+            continue
+        if p.details:
+            entries: list[Any] = []
+            for n in p.names():
+                f = p.get(n)
+                entries.append(
+                    {
+                        "name": n,
+                        "tasks": list(f.tasks or ()),
+                        "observation_mode": f.observation_mode,
+                    }
+                )
+            out.append((p.group, True, entries, ""))
+        else:
+            out.append((p.group, False, p.names(), ""))
+    return out
+
+
+def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
+    from ...registration import ENV_IDS
+    from ..suites import SUITES
+
+    groups = _groups()
+    suites = {name: len(fn()) for name, fn in sorted(SUITES.items())}
+    if args.json:
+        doc: dict[str, Any] = {"env_ids": sorted(ENV_IDS)}
+        for group, _, entries, note in groups:
+            doc[group] = entries
+            doc[f"{group}_note"] = note
+        doc["suites"] = suites
+        print(json.dumps(doc, indent=2))
+        return 0
+    print("env ids:")
+    for e in sorted(ENV_IDS):
+        print(f"  {e}")
+    for group, details, entries, note in groups:
+        print(f"{group}:")
+        if not entries:
+            print(f"  (none{': ' + note if note else ''})")
+        for b in entries:
+            if details:
+                print(
+                    f"  {b['name']:24s} tasks={','.join(b['tasks'])}  "
+                    f"observation={b['observation_mode']}"
+                )
+            else:
+                print(f"  {b}")
+    print("suites:")
+    for suite, count in suites.items():
+        print(f"  {suite:24s} {count} scenarios")
+    return 0
