@@ -4,7 +4,7 @@ VENV    := .venv
 VPY     := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 
-.PHONY: test bench lint venv clean test-slow
+.PHONY: test bench lint lint-imports venv clean test-slow
 
 venv: $(STAMP)
 
@@ -25,10 +25,16 @@ test-slow: $(STAMP)
 bench: $(STAMP)
 	$(VENV)/bin/nh-envs bench --suite default --policies all --out results/
 
+# ruff (lint + format check), mypy and the import contracts of pyproject.toml; any failure stops
 lint: $(STAMP)
 	$(VPY) -m ruff check nh_envs baselines agents tests benchmarks
 	$(VPY) -m ruff format --check nh_envs baselines agents tests benchmarks
 	$(VPY) -m mypy
+	$(MAKE) lint-imports
+
+# the layers nh_envs core <- baselines <- agents <- nh_envs.bench ([tool.importlinter])
+lint-imports: $(STAMP)
+	$(VENV)/bin/lint-imports --no-cache --no-logo
 
 clean:
 	rm -rf $(VENV) build *.egg-info
