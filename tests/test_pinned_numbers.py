@@ -1,0 +1,133 @@
+"""Pinned leaderboard numbers: the refactors of nh-envs change no number.
+
+Each row is one episode of the default suite (the scenario's first seed) with its metrics as the
+pre-refactor code (commit b59c6e9, the first release) computed them through the same
+``evaluate`` path that ``make bench`` runs. A change that moves any of them changes the
+leaderboard: it must be its own commit that says why, and update this table with the
+command's new output.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import nh_envs  # noqa: F401
+from nh_envs.bench import evaluate
+from nh_envs.bench.suites import get_suite
+
+PINNED: dict[tuple[str, str], dict[str, float]] = {
+    ("disturbance_sine", "dong_xu_adaptive"): {
+        "rmse_pos": 0.028873970479527358,
+        "rmse_pos_ss": 0.019523142702665523,
+        "max_pos": 0.0618923690994765,
+        "rmse_heading": 0.020944715335410258,
+        "effort": 0.0905177108631957,
+        "torque_rate": 0.02586242641705065,
+        "peak_slip": 0.0,
+    },
+    ("fierro_line", "backstepping"): {
+        "rmse_pos": 0.3566337770970984,
+        "rmse_pos_ss": 0.004799170559213838,
+        "max_pos": 0.07013804384389691,
+        "rmse_heading": 0.5386459390469498,
+        "effort": 12.947279917241097,
+        "torque_rate": 1.9981038416998225,
+        "peak_slip": 0.0,
+    },
+    ("fierro_vertical", "backstepping"): {
+        "rmse_pos": 0.3917853434780385,
+        "rmse_pos_ss": 5.198061351682026e-07,
+        "max_pos": 0.09490721023948863,
+        "rmse_heading": 0.5449564365396544,
+        "effort": 12.401789184057215,
+        "torque_rate": 2.7141604655191407,
+        "peak_slip": 0.0,
+    },
+    ("flex_eps1e-3", "backstepping"): {
+        "rmse_pos": 0.010758388182659475,
+        "rmse_pos_ss": 0.001510308868972984,
+        "max_pos": 0.0020472044364474,
+        "rmse_heading": 0.0038488183008877266,
+        "effort": 0.46412066543674746,
+        "torque_rate": 0.15899341153451488,
+        "peak_slip": 0.002272934282317856,
+    },
+    ("lang_ekf", "ekf_kanayama"): {
+        "rmse_pos": 0.0025920534736964328,
+        "rmse_pos_ss": 0.0018259316891313117,
+        "max_pos": 0.005418613708887921,
+        "rmse_heading": 0.003925159281333134,
+        "effort": 2.299915100254295,
+        "torque_rate": 2.2572692804564882,
+        "peak_slip": 0.0,
+    },
+    ("lemniscate", "kinematic_pi"): {
+        "rmse_pos": 0.002975706480051293,
+        "rmse_pos_ss": 0.00012358130788924965,
+        "max_pos": 0.001545903769717046,
+        "rmse_heading": 0.003519818787295173,
+        "effort": 0.12646261675303794,
+        "torque_rate": 0.05725098435083169,
+        "peak_slip": 0.0,
+    },
+    ("noise_lemniscate", "kinematic_pvt"): {
+        "rmse_pos": 0.026339065852667303,
+        "rmse_pos_ss": 0.029114216140940747,
+        "max_pos": 0.041397227771320766,
+        "rmse_heading": 0.025218066496790034,
+        "effort": 0.07760141069020658,
+        "torque_rate": 0.08388277857036024,
+        "peak_slip": 0.0,
+    },
+    ("parking", "ppo_parking"): {
+        "rmse_pos": 0.24523573691369233,
+        "rmse_pos_ss": 0.001549432707882146,
+        "max_pos": 0.01886362855710199,
+        "rmse_heading": 1.7279749788785936,
+        "effort": 0.5778748052692217,
+        "torque_rate": 0.08300263144072445,
+        "peak_slip": 0.0,
+    },
+    ("path_lemniscate", "slip_frenet"): {
+        "rmse_pos": 0.02770399884143777,
+        "rmse_pos_ss": 0.026948845517014545,
+        "max_pos": 0.06272077808563914,
+        "rmse_heading": 0.06265552603672717,
+        "effort": 0.04970268231768354,
+        "torque_rate": 0.027456402145743044,
+        "peak_slip": 0.0,
+    },
+    ("payload_lemniscate", "kinematic_pi"): {
+        "rmse_pos": 0.003663112334382642,
+        "rmse_pos_ss": 0.00018319309399150258,
+        "max_pos": 0.0018226436931049407,
+        "rmse_heading": 0.003633369760546847,
+        "effort": 0.25804379059666366,
+        "torque_rate": 0.07521788456225169,
+        "peak_slip": 0.0,
+    },
+    ("pymunk_circle", "backstepping"): {
+        "rmse_pos": 0.006424817626844795,
+        "rmse_pos_ss": 0.00039454559749828907,
+        "max_pos": 0.0022843255615149875,
+        "rmse_heading": 0.011865967883900016,
+        "effort": 0.14552339121095298,
+        "torque_rate": 0.09725444642315098,
+        "peak_slip": 0.0,
+    },
+}
+
+_SUITE = {s.name: s for s in get_suite("default")}
+
+
+@pytest.mark.parametrize(("scenario", "policy"), sorted(PINNED), ids="/".join)
+def test_leaderboard_numbers_are_pinned(scenario: str, policy: str) -> None:
+    sc = _SUITE[scenario]
+    res = evaluate(policy, sc.env_id, sc.env_kwargs, episodes=1, seed=int(sc.seeds[0]))
+    (ep,) = res.episodes
+    assert ep.status == "ok", ep.reason
+    for key, want in PINNED[(scenario, policy)].items():
+        got = ep.metrics[key]
+        assert math.isclose(got, want, rel_tol=1e-9, abs_tol=1e-15), (key, got, want)
