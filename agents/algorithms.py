@@ -11,19 +11,26 @@ as SB3 ships them. torch and stable-baselines3 are imported inside the functions
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from nh_envs.validation import choice
 
-if TYPE_CHECKING:
-    from .config import AgentConfig
-
 __all__ = ["ALGOS", "check_algo", "algo_class", "build_model"]
 
 #: the algorithm ids: stable-baselines3's PPO, SAC and TD3
 ALGOS = ("ppo", "sac", "td3")
+
+
+class ModelConfig(Protocol):
+    """What :func:`build_model` reads of an :class:`agents.config.AgentConfig`."""
+
+    @property
+    def algo(self) -> str: ...
+
+    @property
+    def hyperparams(self) -> Mapping[str, Any]: ...
 
 
 def check_algo(name: str, value: Any) -> str:
@@ -57,7 +64,7 @@ def _policy_kwargs(pk: Mapping[str, Any] | None) -> dict[str, Any]:
     return out
 
 
-def build_model(cfg: AgentConfig, venv: Any, seed: int, tensorboard_log: str | None) -> Any:
+def build_model(cfg: ModelConfig, venv: Any, seed: int, tensorboard_log: str | None) -> Any:
     """The SB3 algorithm of ``cfg`` with its hyperparameters (values as SB3 takes them)."""
     hp = dict(cfg.hyperparams)
     hp["policy_kwargs"] = _policy_kwargs(hp.get("policy_kwargs"))

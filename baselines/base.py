@@ -236,9 +236,9 @@ def register_baseline(name: str) -> Callable[[B], B]:
 def make_baseline(
     name: str, env: Any = None, nominal: RobotParams | str | None = None, **gains: Any
 ) -> Baseline:
-    """Build the baseline ``name`` for ``env`` (see the module docstring)."""
-    import baselines  # noqa: F401  (imports every controller module, filling the registry)
-
+    """Build the baseline ``name`` for ``env`` (see the module docstring). The registry is
+    full: importing this module imports the ``baselines`` package first, which imports every
+    controller module."""
     try:
         cls = BASELINES[name]
     except KeyError:

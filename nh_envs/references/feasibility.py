@@ -11,11 +11,19 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Protocol
 
 if TYPE_CHECKING:
     from ..params import RobotParams
-    from .base import Reference
+
+
+class _Checkable(Protocol):
+    """What :func:`check_feasible` needs of a reference (a :class:`Reference`)."""
+
+    def feasibility(
+        self, robot: Any, duration: Any, dt: Any, max_speed: Any, max_yaw_rate: Any
+    ) -> Feasibility: ...
+
 
 __all__ = ["Feasibility", "check_feasible"]
 
@@ -40,7 +48,7 @@ class Feasibility:
 
 
 def check_feasible(
-    reference: Reference,
+    reference: _Checkable,
     robot: str | RobotParams,
     duration: float | None = None,
     dt: float = 0.01,
