@@ -42,17 +42,19 @@ each pymunk substep of length ``h`` the wheel-ground contact acts on the chassis
 * at the axle (both wheels see the same lateral velocity ``w``), the lateral impulse ``J``
   that cancels ``w``, clipped to the Coulomb limit ``|J| ≤ µ_f (N_R + N_L) h``, with
   ``N_i = m g / 2`` the static load of one drive wheel (the flexible plant's choice: castor
-  and centre-of-mass offset ignored).
+  and centre-of-mass offset ignored). It acts along the axle *at mid-substep*: the chassis
+  turns by ``Δθ`` during the pymunk substep, so seen from the end pose it acts along
+  ``e_J = (sin δ, cos δ, 0)``, ``δ = Δθ/2``.
 
-In generalised coordinates ``ν`` at P0, with ``e_R = (1, 0, b)``, ``e_L = (1, 0, −b)``,
-``e_w = (0, 1, 0)`` and ``M₀ = [[m, 0, 0], [0, m, m a], [0, m a, I_G + m a²]]`` (the chassis
-mass matrix about P0), one impulse step solves the linear system (*derived*)::
+In generalised coordinates ``ν`` at P0, with ``e_R = (1, 0, b)``, ``e_L = (1, 0, −b)`` and
+``M₀ = [[m, 0, 0], [0, m, m a], [0, m a, I_G + m a²]]`` (the chassis mass matrix about P0), one
+impulse step solves the linear system (*derived*)::
 
-    A ν⁺ = M₀ ν' + Σ_i e_i [h (τ_i − τ_f,i(Ω_i)) + (I_w + h k_i) Ω_i] / r + h (d_v, 0, d_ω) + e_w J
+    A ν⁺ = M₀ ν' + Σ_i e_i [h (τ_i − τ_f,i(Ω_i)) + (I_w + h k_i) Ω_i] / r + h (d_v, 0, d_ω) + e_J J
     A = M₀ + Σ_i (I_w + h k_i) / r² e_i e_iᵀ,        k_i = ∂τ_f,i/∂Ω (≥ 0)
 
-where ``ν'`` is the chassis velocity after the pymunk substep (rotated with the body, changed
-by contacts) and ``Ω_i`` the wheel spin before it. The shaft friction is linearly implicit
+where ``ν'`` is the chassis velocity after the pymunk substep (in the end pose, changed by
+contacts) and ``Ω_i`` the wheel spin before it. The shaft friction is linearly implicit
 (``τ_f(Ω⁺) ≈ τ_f(Ω) + k (Ω⁺ − Ω)`` with the slope ``k`` of
 :func:`~nh_envs.dynamics.rigid.shaft_friction_slope`), so a stiff Coulomb ``tanh`` never
 destabilises the step.
@@ -61,10 +63,26 @@ within the limit the tyres grip and the stored state satisfies the rigid plant's
 exactly; beyond it the robot skids and ``w`` (the reported lateral slip) grows. ``A`` is
 symmetric positive definite and solved in closed form (cofactors).
 
-With high grip this is the rigid plant discretised at first order: the trajectory agrees with
-the rigid plant to O(h) (``tests/test_pymunk.py`` measures the tolerance and its first-order
-convergence); the projection of the velocity on the constraint each substep removes kinetic
-energy O(ω² h) per unit time, the usual price of impulse-based nonholonomic constraints.
+Why mid-substep (*derived*): pymunk keeps the chassis velocity fixed in the world while the
+body turns, so at the end pose a forward speed ``u`` shows a lateral velocity ``−u sin Δθ``.
+Cancelling it along the end-pose axle (a projection on the constraint) also shortens the
+velocity to ``u cos Δθ``: a drag ``m u ω² h / 2`` on the forward motion, O(h) but growing
+with ``u ω²`` (on the full-torque spin of ``fierro_lewis`` it stalled the robot at
+``u = 2a/h``, where it cancels the gyroscopic push ``m a ω²``: 97 % of the torque work lost).
+Along the mid-substep axle the impulse turns the velocity with the body instead (``|V|`` kept
+exactly when ``a = 0``) and the constraint does no work to O(h³) per substep. In a skid the
+Coulomb impulse opposes the slip and is tilted by ``f δ``, ``f = |J| / |J_grip|`` < 1 the
+share of the turning it supplies: continuous at the grip limit, untilted in a deep skid,
+where the body may turn by radians per substep (``δ`` means nothing then) and the friction
+dissipates ``µ_f m g |w|``.
+
+With grip this is the rigid plant discretised at first order: the trajectory agrees with the
+rigid plant to O(h) (``tests/test_pymunk.py`` measures the tolerances and the first-order
+convergence, also far outside the linear range) and the kinetic energy gains the work of the
+torques to O(h²). The O(h) part is the pose: pymunk moves the body with the velocity of the
+start of the substep, so e.g. the heading lags by ``h (ω(t) − ω(0)) / 2``. The tyres grip as
+long as the rigid motion's lateral acceleration of the centre of mass, ``v ω + a ω̇``, stays
+below ``µ_f g``.
 
 Determinism and pickling
 ------------------------
@@ -171,10 +189,12 @@ def contact_impulse(
     p: _Row,
     j_max: float,
     h: float,
+    tilt: float = 0.0,
 ) -> tuple[float, float, float]:
     """The chassis velocities ``(u⁺, w⁺, ω⁺)`` after one wheel-contact impulse step (module
     docstring): ``(u, w, ω)`` after the pymunk substep, ``Ω_i`` the wheel spins before it,
-    torques saturated, ``j_max = µ_f m g h`` the Coulomb limit of the lateral impulse."""
+    torques saturated, ``j_max = µ_f m g h`` the Coulomb limit of the lateral impulse,
+    ``tilt`` = δ the axle's turn from mid-substep to the end pose [rad]."""
     r, b, m, a = p.wheel_radius, p.half_track, p.mass, p.com_offset
     # shaft friction τ_f(Ω) and k_i = I_w + h ∂τ_f/∂Ω (linearly implicit)
     f_r = rigid.shaft_friction(om_r, p, math)
@@ -206,12 +226,26 @@ def contact_impulse(
     u1 = (c11 * b1 + c12 * b2 + c13 * b3) * inv
     w1 = (c12 * b1 + c22 * b2 + c23 * b3) * inv
     om1 = (c13 * b1 + c23 * b2 + c33 * b3) * inv
-    # lateral impulse J: cancel w⁺ within the Coulomb limit (A⁻¹ e_w = (c12, c22, c23)/det)
-    j = -w1 / c22  # J·inv
-    if -j_max * inv <= j <= j_max * inv:  # the tyres grip: the constraint holds exactly
-        return u1 + j * c12, 0.0, om1 + j * c23
-    j = (j_max if j > 0 else -j_max) * inv  # skid: Coulomb sliding friction
-    return u1 + j * c12, w1 + j * c22, om1 + j * c23
+    # lateral impulse J along e_J = (sin δ, cos δ, 0), δ = tilt (the axle at mid-substep):
+    # cancel w⁺ within the Coulomb limit (A⁻¹ e_J = (g1, g2, g3)/det)
+    g1, g2, g3 = _along(tilt, c11, c12, c13, c22, c23)
+    j = -w1 / g2  # J·inv
+    j_lim = j_max * inv
+    if -j_lim <= j <= j_lim:  # the tyres grip: the constraint holds exactly
+        return u1 + j * g1, 0.0, om1 + j * g3
+    # skid: Coulomb sliding friction against the slip, tilted by the share f of the grip
+    # impulse it supplies (module docstring)
+    g1, g2, g3 = _along(tilt * j_lim / abs(j), c11, c12, c13, c22, c23)
+    j = j_lim if w1 < 0.0 else -j_lim
+    return u1 + j * g1, w1 + j * g2, om1 + j * g3
+
+
+def _along(
+    tilt: float, c11: float, c12: float, c13: float, c22: float, c23: float
+) -> tuple[float, float, float]:
+    """``det A · A⁻¹ e_J`` for ``e_J = (sin δ, cos δ, 0)``, from the cofactors of ``A``."""
+    sd, cd = math.sin(tilt), math.cos(tilt)
+    return sd * c11 + cd * c12, sd * c12 + cd * c22, sd * c13 + cd * c23
 
 
 def _row_params(robot: Any, i: int) -> _Row:
@@ -443,9 +477,11 @@ class PymunkPlant(Plant):
             step, get_v, set_v = _lib.cpSpaceStep, _lib.cpBodyGetVelocity, _lib.cpBodySetVelocity
             get_om, set_om = _lib.cpBodyGetAngularVelocity, _lib.cpBodySetAngularVelocity
             get_th = _lib.cpBodyGetAngle
+        th = s[TH]
         for _ in range(n_sub):
             om_r = (u + b * om) / r  # wheel spins (rolling holds at the start of a substep)
             om_l = (u - b * om) / r
+            th0 = th
             if fast:
                 step(cs, h)
                 v = get_v(cb)
@@ -462,7 +498,10 @@ class PymunkPlant(Plant):
             c, sn = math.cos(th), math.sin(th)
             u = c * vx + sn * vy
             w = -sn * vx + c * vy - a * om  # lateral velocity of P0
-            u, w, om = contact_impulse(u, w, om, om_r, om_l, tau_r, tau_l, d_v, d_w, p, j_max, h)
+            tilt = 0.5 * (th - th0)  # the axle at mid-substep, seen from its end pose
+            u, w, om = contact_impulse(
+                u, w, om, om_r, om_l, tau_r, tau_l, d_v, d_w, p, j_max, h, tilt
+            )
             wa = w + a * om
             if fast:
                 set_v(cb, (c * u - sn * wa, sn * u + c * wa))
