@@ -112,13 +112,15 @@ def test_matches_rigid_plant_at_high_grip(robot, friction, disturbed):
     """10 s of the same open-loop torques on the pymunk (µ_f = 1) and rigid plants.
 
     Tolerance: 1 cm in position and 1 mrad in heading over 10 s at the default 10 substeps
-    (h = 2 ms). Measured: 3.6 mm / 0.22 mrad (P3-DX), 2.4 mm (P3-DX with friction and
-    disturbance), 3.6 mm / 0.24 mrad (Fierro-Lewis). Why not tighter: pymunk integrates the
-    chassis with semi-implicit (first-order) Euler and the tyre constraint is enforced by an
-    impulse per substep (velocity projection), so the deviation is O(h) while the rigid plant's
-    RK4 is accurate to 1e-6 m. (pymunk's iterative contact solver plays no part here: nothing
-    touches.) The deviation halving with h, checked below, shows it is discretisation and not
-    a modelling difference.
+    (h = 2 ms). Measured (position / heading): 1.5 mm / 0.51 mrad (P3-DX), 2.0 mm / 0.93 mrad
+    (P3-DX with friction and disturbance), 1.3 mm / 0.54 mrad (Fierro-Lewis); with the lateral
+    impulse along the end-pose axle (the earlier scheme) 3.6 mm / 0.51, 2.4 mm / 0.93 and
+    3.6 mm / 0.60 mrad. Why not tighter: pymunk moves the chassis with the velocity of the
+    start of each substep (semi-implicit Euler, first order: the heading lags by h Δω / 2),
+    so the deviation is O(h) while the rigid plant's RK4 is accurate to 1e-6 m; v and ω
+    themselves agree to 1e-13 on the frictionless P3-DX. (pymunk's iterative contact solver
+    plays no part here: nothing touches.) The deviation halving with h, checked below, shows
+    it is discretisation and not a modelling difference.
     """
     p = get_robot(robot)
     if friction is not None:
@@ -191,7 +193,150 @@ def test_flexible_plant_with_grip_skids_alike():
     assert np.max(np.abs(fx_hi_obs[:, 4])) < 0.05
 
 
-# -- cross-check 3: walls and obstacles ---------------------------------------------------------
+# -- cross-check 3: far outside the linear range, the full-torque spin ------------------------
+_SPIN_S = 20.0
+_FL = get_robot("fierro_lewis")
+
+
+def _spin(plant, robot):
+    """20 s of τR = +τ_max, τL = −τ_max from rest at the origin: the state trajectory."""
+    lim = robot.torque_limit
+    return _open_loop(plant, robot, _SPIN_S, lambda t: (lim, -lim), pose=(0.0, 0.0, 0.0), v0=0.0)
+
+
+def _spin_moment(robot):
+    """(B̄τ)_ω = 2 b τ_max / r [N m] of the spin torques ((B̄τ)_v = 0)."""
+    return 2.0 * robot.half_track * robot.torque_limit / robot.wheel_radius
+
+
+def _trapezoid(y):
+    return DT * float(np.sum(0.5 * (y[1:] + y[:-1])))
+
+
+def test_full_torque_spin_matches_rigid_at_high_grip():
+    """fierro_lewis (a = 0.1 m), 20 s of full spin torque from rest ((B̄τ)_ω = 3000 N m). The
+    gyroscopic coupling of Fierro & Lewis (1997), eq. (11) turns the spin into forward speed,
+    M̄₁₁ v̇ = m a ω², M̄₂₂ ω̇ = (B̄τ)_ω − m a ω v: ω peaks at 73 rad/s at 0.16 s and falls to
+    7.92 rad/s while v reaches 379 m/s, and ½ νᵀ M̄ ν gains exactly the torque work (C is
+    skew). That motion needs a lateral acceleration v ω + a ω̇ of the centre of mass of up to
+    4387 m/s² (447 g), so "high grip" here is µ_f = 1000: the pymunk tyres never skid.
+
+    Measured at 20 s, v [m/s] / ω [rad/s]: rigid 378.635 / 7.92494; pymunk at 10, 20, 40, 80
+    substeps 378.666 / 7.92449, 378.639 / 7.92486, 378.634 / 7.92494, 378.634 / 7.92495 (the
+    same for any µ_f ≥ 1000). Largest deviations over the run (10 substeps): 0.31 m/s in v,
+    0.26 rad/s in ω, 3.7 m in position (on a 7 km path), halving with h. Before the lateral
+    impulse acted along the mid-substep axle, the projection's drag stalled pymunk at
+    99.97 m/s / 30.0 rad/s (10 substeps; 356 / 8.43 at 160), losing 97 % of the torque work.
+    """
+    p, g = _FL, flexible.FlexibleParams().g
+    rig = _spin(make_plant("rigid"), p)
+    v, om = rig[:, 5], rig[:, 6]
+    assert v[-1] == pytest.approx(378.635, abs=1e-3)
+    assert om[-1] == pytest.approx(7.92494, abs=1e-5)
+    assert np.max(om) == pytest.approx(73.2, abs=0.1)
+    # the rigid plant's energy balance: ½ νᵀ M̄ ν = torque work (quadrature error 8e-5)
+    work = _spin_moment(p) * _trapezoid(om)
+    assert rigid.kinetic_energy(v[-1], om[-1], p) == pytest.approx(work, rel=2e-4)
+    # the lateral acceleration the constraint must supply: 447 g at its peak
+    _, om_dot = rigid.accelerations(v, om, p.torque_limit, -p.torque_limit, 0.0, 0.0, p)
+    demand = np.max(np.abs(v * om + p.com_offset * om_dot)) / g
+    assert 440.0 < demand < 455.0
+
+    errs = {}
+    for n_sub in (10, 20, 40, 80):
+        pm = _spin(make_plant("pymunk", grip=1000.0, n_substeps=n_sub), p)
+        assert np.all(pm[:, 6] == 0.0)  # the tyres grip: the constraint holds at every state
+        errs[n_sub] = (
+            np.max(np.abs(pm[:, 5] - v)),
+            np.max(np.abs(pm[:, 7] - om)),
+            np.max(np.hypot(pm[:, 0] - rig[:, 0], pm[:, 1] - rig[:, 1])),
+        )
+        if n_sub == 10:
+            assert pm[-1, 5] == pytest.approx(v[-1], abs=0.05)  # measured +0.031 m/s
+            assert pm[-1, 7] == pytest.approx(om[-1], abs=1e-3)  # measured −4.5e-4 rad/s
+            assert errs[10][0] < 0.35 and errs[10][1] < 0.3 and errs[10][2] < 4.0
+            # energy: the torque work to 5e-4 (quadrature included); the projection lost 97 %
+            work = _spin_moment(p) * _trapezoid(pm[:, 7])
+            assert rigid.kinetic_energy(pm[-1, 5], pm[-1, 7], p) == pytest.approx(work, rel=1e-3)
+            np.testing.assert_array_equal(
+                _spin(make_plant("pymunk", grip=1e6, n_substeps=10), p), pm
+            )
+    # first order in h (measured ratios: v 0.34, 0.40, 0.50; ω 0.46, 0.47, 0.48)
+    for k in range(3):
+        ratios = [errs[2 * n][k] / errs[n][k] for n in (10, 20, 40)]
+        assert all(0.3 < q < 0.6 for q in ratios), (k, errs)
+        assert 0.4 < ratios[-1] < 0.6, (k, errs)
+    # below the 447 g demand the tyres skid for a while (measured max |w| 5.6 m/s at µ_f = 400)
+    lo = _spin(make_plant("pymunk", grip=400.0), p)
+    assert np.max(np.abs(lo[:, 6])) > 1.0
+
+
+def test_full_torque_spin_in_place_p3dx():
+    """P3-DX (a = 0): the spin torques turn the robot in place, with no lateral force at all,
+    so even µ_f = 1 grips. Both plants give v = 0 and ω = t (B̄τ)_ω / M̄₂₂ (535.276 rad/s at
+    20 s, 1.07 rad per pymunk substep) to 1e-12; pymunk's heading lags the rigid one by
+    exactly h ω / 2 (0.54 rad at 20 s, 5e-5 of the turn), the first-order pose update."""
+    rig = _spin(make_plant("rigid"), P3DX)
+    pm = _spin(make_plant("pymunk"), P3DX)
+    om_exact = _SPIN_S * _spin_moment(P3DX) / P3DX.inertia_eff
+    assert om_exact == pytest.approx(535.276, abs=1e-3)
+    assert rig[-1, 6] == pytest.approx(om_exact, rel=1e-12)
+    np.testing.assert_allclose(pm[:, 7], rig[:, 6], rtol=1e-12, atol=1e-9)
+    assert np.all(rig[:, 5] == 0.0) and np.all(pm[:, 5:7] == 0.0)
+    assert np.all(pm[:, :2] == 0.0) and np.all(rig[:, :2] == 0.0)
+    h = DT / DEFAULT_SUBSTEPS
+    np.testing.assert_allclose(rig[:, 2] - pm[:, 2], h * rig[:, 6] / 2, rtol=1e-6, atol=1e-9)
+
+
+def test_full_torque_spin_skids_at_dry_grip_and_reports_the_slip():
+    """At the default µ_f = 1 the same fierro_lewis spin needs m a ω̇ = 600 N of lateral force
+    from the first substep, against µ_f m g = 98 N: the tyres skid at once and the body spins
+    about its centre of mass (P0 circles it: slip w = −a ω, v ≈ 0), so the spin no longer
+    drives the robot forward and nothing brakes it but the friction's moment:
+    I_G ω̇ = (B̄τ)_ω − µ_f m g a, ω(20 s) = 12204.9 rad/s (measured: the same to 3e-11), where
+    the rigid plant, which cannot slip, gives 7.92 rad/s. Energy: the torque work is the
+    kinetic energy plus the Coulomb dissipation ∫ µ_f m g |w| dt (0.33 % of it), to 1e-7."""
+    p, g = _FL, flexible.FlexibleParams().g
+    m, a = p.mass, p.com_offset
+    env = NonholonomicEnv(
+        "tracking",
+        plant="pymunk",
+        robot="fierro_lewis",
+        grip=1.0,
+        duration=_SPIN_S,
+        max_error=1e9,
+        arena=math.inf,
+    )
+    env.reset(seed=0, options={"pose": (0.0, 0.0, 0.0)})
+    states, slips, trunc = [env.state], [], False
+    while not trunc:
+        _, _, term, trunc, info = env.step(np.array([1.0, -1.0]))
+        assert not term
+        states.append(env.state)
+        slips.append(info["measurement"]["slip"])
+    s, slip = np.array(states), np.array(slips)
+    assert len(s) == int(round(_SPIN_S / DT)) + 1
+    u, w, om = s[:, 5], s[:, 6], s[:, 7]
+    np.testing.assert_array_equal(slip[:, 0], w[1:])  # the skid, reported as lateral slip
+    assert np.all(slip[:, 1:] == 0.0)
+    om_skid = _SPIN_S * (_spin_moment(p) - g * m * a) / p.inertia
+    assert om_skid == pytest.approx(12204.9, abs=0.1)
+    assert om[-1] == pytest.approx(om_skid, rel=1e-8)
+    late = slice(int(round(1.0 / DT)), None)  # once the spin dominates the friction
+    np.testing.assert_allclose(w[late], -a * om[late], rtol=0.05)
+    assert w[-1] == pytest.approx(-a * om[-1], rel=1e-3)
+    assert np.max(np.abs(u)) < 1.0  # measured 0.76 m/s (rigid: 379 m/s)
+    # energy balance: torque work = kinetic energy (with the slip) + Coulomb dissipation
+    kinetic = 0.5 * (m * u * u + m * w * w + 2 * m * a * w * om + (p.inertia + m * a * a) * om**2)
+    work = _spin_moment(p) * _trapezoid(om)
+    dissipated = g * m * _trapezoid(np.abs(w))
+    assert dissipated / work == pytest.approx(g * m * a / _spin_moment(p), rel=1e-3)
+    assert kinetic[-1] + dissipated == pytest.approx(work, rel=1e-6)
+    steps = _spin_moment(p) * DT * 0.5 * (om[1:] + om[:-1]) - np.diff(kinetic)
+    assert np.all(steps >= 0.0)  # no step creates energy: the friction only dissipates
+
+
+# -- cross-check 4: walls and obstacles ---------------------------------------------------------
 def _drive(plant, pose, steps, torque=(1.0, 1.0)):
     lim = P3DX.torque_limit
     states, events = plant.initial_state(np.array([pose]), np.zeros((1, 2)), P3DX)
