@@ -108,13 +108,14 @@ PINNED: dict[tuple[str, str], dict[str, float]] = {
         "torque_rate": 0.07521788456225169,
         "peak_slip": 0.0,
     },
+    # issue 11: the pymunk lateral impulse acts along the mid-substep axle (rmse_pos_ss was 3.9455e-4 m, now 3.9490e-4 m)
     ("pymunk_circle", "backstepping"): {
-        "rmse_pos": 0.006424817626844795,
-        "rmse_pos_ss": 0.00039454559749828907,
-        "max_pos": 0.0022843255615149875,
-        "rmse_heading": 0.011865967883900016,
-        "effort": 0.14552339121095298,
-        "torque_rate": 0.09725444642315098,
+        "rmse_pos": 0.0064249413260246135,
+        "rmse_pos_ss": 0.00039489532458127124,
+        "max_pos": 0.0022846784948235997,
+        "rmse_heading": 0.011866059597505257,
+        "effort": 0.1455259785954334,
+        "torque_rate": 0.09725616927224913,
         "peak_slip": 0.0,
     },
 }
