@@ -1,6 +1,7 @@
 """What a training run leaves beside the model: ``card.json`` and ``learning_curve.png``.
 
-The card (format :data:`agents.load.CARD_FORMAT`, read back by :func:`agents.load.read_card`)
+The card (format :data:`agents.card_schema.CARD_FORMAT`, read back and checked by
+:func:`agents.card_schema.read_card`)
 records the command line, the seed, the timesteps, the wall and CPU time, the package
 versions, the full config (hyperparameters, env kwargs, the randomization ranges), the final
 evaluation metrics, the baselines' metrics on the same episodes, the evaluation history and the
@@ -23,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from .card_schema import CARD_FORMAT
 from .config import AgentConfig, TrainArgs, jsonable
-from .load import CARD_FORMAT
 
 __all__ = ["RunResult", "card_of", "write_card", "plot_learning_curve", "versions"]
 
@@ -72,8 +73,10 @@ def versions() -> dict[str, str]:
     }
 
 
-def card_of(run: RunResult) -> dict[str, Any]:
-    """The card of a run (a JSON object; the load average at the end and ``created`` are now)."""
+def card_of(run: RunResult, saved: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The card of a run (a JSON object; the load average at the end and ``created`` are now);
+    ``saved``: the entries of the saved agent files (:func:`agents.safe_format.save_agent`:
+    ``policy`` and ``files``)."""
     import torch
 
     cfg, args, nz = run.cfg, run.args, run.cfg.normalize
@@ -100,6 +103,7 @@ def card_of(run: RunResult) -> dict[str, Any]:
         "eval_wall_time_s": round(run.eval_wall_time, 1),
         "torch_threads": torch.get_num_threads(),
         "normalize": jsonable(dataclasses.asdict(nz)) if nz.enabled else {"norm_obs": False},
+        **dict(saved or {}),
         "config": cfg.to_dict(),
         "config_file": None if args.config is None else str(args.config),
         "versions": versions(),
@@ -112,9 +116,9 @@ def card_of(run: RunResult) -> dict[str, Any]:
     }
 
 
-def write_card(path: Path, run: RunResult) -> None:
-    """Write the run's card to ``path`` (``card.json``)."""
-    path.write_text(json.dumps(card_of(run), indent=2) + "\n")
+def write_card(path: Path, run: RunResult, saved: Mapping[str, Any] | None = None) -> None:
+    """Write the run's card to ``path`` (``card.json``; ``saved``: see :func:`card_of`)."""
+    path.write_text(json.dumps(card_of(run, saved), indent=2) + "\n")
 
 
 def plot_learning_curve(

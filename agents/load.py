@@ -1,42 +1,59 @@
 """Loading trained agents: ``agents.load(path_or_name)`` -> :class:`AgentPolicy`.
 
 An agent directory (what ``nh-envs train --out DIR`` writes, and every shipped agent under
-``agents/pretrained/<name>/``) holds
+``agents/pretrained/<name>/``) is in the safe format (:mod:`agents.safe_format`)::
 
-    card.json             how it was made (command, seed, timesteps, versions, metrics, ranges)
-    model.zip             the SB3 model
-    vecnormalize.pkl      the observation-normalisation statistics (if the run normalised)
-    learning_curve.png    the learning curve
+    card.json              how it was made, and what its policy is (agents.card_schema)
+    model.safetensors      the policy's weights
+    obs_normalization.npz  the observation-normalisation statistics (if the agent normalises)
+    learning_curve.png     the learning curve
+
+Reading it runs no code the files could hold. An agent in the older, pickle-based files
+(SB3's ``model.zip``, ``vecnormalize.pkl``: unpickling them runs any code they hold) is
+refused with an :class:`AgentLoadError` that says so; it loads only with
+``trust_pickle=True``, with a warning (:mod:`agents.legacy`), and ``nh-envs export`` converts
+it once to the safe format.
 
 :class:`AgentPolicy` has SB3's ``predict`` on batched *task* observations, normalises them with
 the saved statistics, acts deterministically by default, and declares ``observation_mode =
 "task"``, ``tasks`` and, for a residual agent, ``wrap_env(env)`` (the evaluator applies it).
-A missing, corrupt or version-mismatched file raises :class:`AgentLoadError` naming the file
-and the problem. torch and stable-baselines3 are imported here, inside functions only.
+A missing, corrupt, unsafe or version-mismatched file raises :class:`AgentLoadError` naming the
+file and the problem (a card field of the wrong type names the field). torch and
+stable-baselines3 are imported here, inside functions only.
 """
 
 from __future__ import annotations
 
-import json
 import os
-import pickle
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .algorithms import algo_class, check_algo
+from .card_schema import (
+    CARD_FILE,
+    CARD_FORMAT,
+    LEGACY_CARD_FORMAT,
+    AgentLoadError,
+    read_card,
+)
 
-__all__ = ["AgentPolicy", "AgentLoadError", "load", "shipped", "PRETRAINED_DIR", "CARD_FORMAT"]
+__all__ = [
+    "AgentPolicy",
+    "AgentLoadError",
+    "load",
+    "shipped",
+    "read_card",
+    "PRETRAINED_DIR",
+    "CARD_FORMAT",
+]
 
-#: the card format this version writes and reads
-CARD_FORMAT = 1
 #: where the shipped agents live
 PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
-
-
-class AgentLoadError(ValueError):
-    """An agent file is missing, corrupt or from an incompatible version."""
+#: files that name their agent directory (``load(".../model.safetensors")``)
+AGENT_FILES = (CARD_FILE, "model.safetensors", "model.zip")
+#: pickle-based files given on their own: refused, naming the risk
+PICKLE_SUFFIXES = (".zip", ".pkl", ".pickle", ".pt", ".pth")
 
 
 def shipped() -> dict[str, Path]:
@@ -46,42 +63,8 @@ def shipped() -> dict[str, Path]:
     return {
         p.name: p
         for p in sorted(PRETRAINED_DIR.iterdir())
-        if p.is_dir() and (p / "card.json").is_file()
+        if p.is_dir() and (p / CARD_FILE).is_file()
     }
-
-
-def read_card(directory: Path) -> dict[str, Any]:
-    card_path = directory / "card.json"
-    if not card_path.is_file():
-        raise AgentLoadError(f"{card_path}: missing (an agent directory needs card.json)")
-    try:
-        card = json.loads(card_path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise AgentLoadError(f"{card_path}: corrupt ({exc})") from None
-    if not isinstance(card, dict):
-        raise AgentLoadError(f"{card_path}: corrupt (not a JSON object)")
-    fmt = card.get("format")
-    if fmt != CARD_FORMAT:
-        raise AgentLoadError(
-            f"{card_path}: card format {fmt!r}, this nh-envs reads format {CARD_FORMAT}; "
-            "retrain the agent with this version (its card records the command)"
-        )
-    for key in ("algo", "env_id", "task"):
-        if key not in card:
-            raise AgentLoadError(f"{card_path}: corrupt (no {key!r} field)")
-    try:
-        check_algo("algo", card["algo"])
-    except ValueError as exc:  # InvalidTypeError is a ValueError too
-        raise AgentLoadError(f"{card_path}: {exc}") from None
-    sb3_card = str(card.get("versions", {}).get("stable_baselines3", ""))
-    import stable_baselines3 as sb3
-
-    if sb3_card and sb3_card.split(".")[0] != sb3.__version__.split(".")[0]:
-        raise AgentLoadError(
-            f"{card_path}: trained with stable-baselines3 {sb3_card}, installed "
-            f"{sb3.__version__} (major versions differ); install stable-baselines3=={sb3_card}"
-        )
-    return card
 
 
 def clone_policy(policy: Any) -> Any:
@@ -193,55 +176,53 @@ def _resolve(path_or_name: str | os.PathLike[str]) -> Path:
     if name in ships:
         return ships[name]
     p = Path(name)
-    if p.is_file() and p.name in ("model.zip", "card.json"):
+    if p.is_file() and p.name in AGENT_FILES:
         p = p.parent
     if not p.exists():
         raise AgentLoadError(
             f"{name}: no such agent directory and not a shipped agent; shipped: {sorted(ships)}"
         )
     if not p.is_dir():
-        raise AgentLoadError(f"{name}: not an agent directory (expected card.json, model.zip)")
+        if p.suffix.lower() in PICKLE_SUFFIXES:
+            from .legacy import refusal
+
+            raise refusal(p)
+        raise AgentLoadError(f"{name}: not an agent directory (expected {CARD_FILE})")
     return p
 
 
-def load(path_or_name: str | os.PathLike[str], device: str = "cpu") -> AgentPolicy:
-    """Load an agent directory or a shipped agent by name (module docstring)."""
+def load(
+    path_or_name: str | os.PathLike[str], device: str = "cpu", *, trust_pickle: bool = False
+) -> AgentPolicy:
+    """Load an agent directory or a shipped agent by name (module docstring).
+
+    ``trust_pickle=True`` also loads an agent in the pickle-based files: unpickling runs any
+    code the files hold (arbitrary code execution), so pass it only for files you trust.
+    """
     import torch
 
     torch.set_num_threads(1)
     directory = _resolve(path_or_name)
+    if not (directory / CARD_FILE).is_file() and (directory / "model.zip").is_file():
+        from .legacy import refusal
+
+        raise refusal(
+            directory / "model.zip",
+            f"it has no {CARD_FILE}: nh-envs export {directory} --env ID --out DIR",
+        )
     card = read_card(directory)
-    model_path = directory / "model.zip"
-    if not model_path.is_file():
-        raise AgentLoadError(f"{model_path}: missing (the SB3 model of the agent)")
-    try:
-        # off-policy models would allocate their replay buffer: a prediction needs none
-        custom = {} if card["algo"] == "ppo" else {"buffer_size": 1}
-        model = algo_class(card["algo"]).load(str(model_path), device=device, custom_objects=custom)
-    except Exception as exc:  # SB3 raises many types for a damaged zip
-        raise AgentLoadError(
-            f"{model_path}: corrupt or incompatible ({type(exc).__name__}: {exc})"
-        ) from None
-    obs_rms, clip_obs, eps = None, 10.0, 1e-8
-    norm = card.get("normalize") or {}
-    if norm.get("norm_obs"):
-        vn_path = directory / "vecnormalize.pkl"
-        if not vn_path.is_file():
-            raise AgentLoadError(f"{vn_path}: missing (the card says observations are normalised)")
-        try:
-            with vn_path.open("rb") as fh:
-                vn = pickle.load(fh)
-            obs_rms, clip_obs, eps = vn.obs_rms, float(vn.clip_obs), float(vn.epsilon)
-            n_obs = int(np.asarray(obs_rms.mean).shape[-1])
-        except Exception as exc:
-            raise AgentLoadError(f"{vn_path}: corrupt ({type(exc).__name__}: {exc})") from None
-        expected = model.observation_space.shape[0]
-        if n_obs != expected:
-            raise AgentLoadError(
-                f"{vn_path}: statistics for {n_obs} observations, the model reads {expected}"
-            )
+    if card["format"] == LEGACY_CARD_FORMAT:
+        from .legacy import MODEL_FILE, load_legacy, refusal
+
+        if not trust_pickle:
+            raise refusal(directory / MODEL_FILE)
+        policy, obs_rms, clip_obs, eps = load_legacy(directory, card, device)
+    else:
+        from .safe_format import load_agent
+
+        policy, obs_rms, clip_obs, eps = load_agent(directory, card, device)
     return AgentPolicy(
-        model.policy,
+        policy,
         obs_rms,
         clip_obs,
         eps,

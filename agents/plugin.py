@@ -1,7 +1,8 @@
 """The agents as installed policies: the entry point ``agents`` of ``nh_envs.policies``.
 
 :data:`plugin` lists the shipped agents (``agents/pretrained/``), loads an agent directory
-given as a path, and runs ``nh-envs train``. It needs torch and stable-baselines3 (the ``rl``
+given as a path (a pickle-based one only with ``trust_pickle=True``: :mod:`agents.legacy`),
+runs ``nh-envs train`` and ``nh-envs export``. It needs torch and stable-baselines3 (the ``rl``
 extra); without them ``names()`` raises an ``ImportError`` naming the install, and
 ``nh-envs list`` shows the agents as unavailable. :class:`AgentFactory` is the picklable recipe
 the evaluator runs: the agent is loaded once per process and deep-copied per episode.
@@ -17,12 +18,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .load import load, shipped
+from .load import AGENT_FILES, PICKLE_SUFFIXES, load, shipped
 
 __all__ = ["AgentFactory", "AgentsPlugin", "plugin"]
 
 _RL_HINT = "pip install 'nh-envs[rl]'"
-_CACHE: dict[str, Any] = {}  # source -> the loaded AgentPolicy, per process
+_CACHE: dict[tuple[str, bool], Any] = {}  # (source, trust_pickle) -> its AgentPolicy, per process
 
 
 def _missing(*modules: str) -> str | None:
@@ -44,10 +45,11 @@ def _require_rl() -> None:
         )
 
 
-def _loaded(source: str) -> Any:
-    if source not in _CACHE:
-        _CACHE[source] = load(source)
-    return _CACHE[source]
+def _loaded(source: str, trust_pickle: bool = False) -> Any:
+    key = (source, bool(trust_pickle))
+    if key not in _CACHE:
+        _CACHE[key] = load(source, trust_pickle=trust_pickle)
+    return _CACHE[key]
 
 
 @dataclass(frozen=True)
@@ -58,30 +60,33 @@ class AgentFactory:
     source: str  # the shipped agent's name or the agent directory's absolute path
     observation_mode: str = "task"
     tasks: tuple[str, ...] | None = None
+    trust_pickle: bool = False  # a pickle-based agent may be loaded (agents.legacy)
     kind = "agent"
 
     @classmethod
-    def of(cls, name: str, source: str) -> AgentFactory:
+    def of(cls, name: str, source: str, trust_pickle: bool = False) -> AgentFactory:
         """Load the agent (cached) and read what it declares."""
-        obj = _loaded(source)
+        obj = _loaded(source, trust_pickle)
         tasks = getattr(obj, "tasks", None)
         return cls(
             name,
             source,
             str(getattr(obj, "observation_mode", "task")),
             None if tasks is None else tuple(tasks),
+            bool(trust_pickle),
         )
 
     def build(self, env: Any) -> Any:
-        cached = _loaded(self.source)
+        cached = _loaded(self.source, self.trust_pickle)
         try:
             return copy.deepcopy(cached)
         except Exception:  # an unpicklable model: load a fresh one
-            return load(self.source)
+            return load(self.source, trust_pickle=self.trust_pickle)
 
 
 class AgentsPlugin:
-    """The shipped agents by name, agent directories by path, and ``nh-envs train``."""
+    """The shipped agents by name, agent directories by path, ``nh-envs train`` and
+    ``nh-envs export``."""
 
     details = False  # nh-envs list prints names only (describing an agent loads its model)
 
@@ -93,13 +98,29 @@ class AgentsPlugin:
         _require_rl()
         return AgentFactory.of(name, name)
 
-    def load(self, path: str) -> AgentFactory | None:
-        """An agent directory (or its model.zip / card.json); ``None`` for other paths."""
+    def load(self, path: str, trust_pickle: bool = False) -> AgentFactory | None:
+        """An agent directory (or its card.json / model.safetensors); ``None`` for other paths.
+
+        A pickle-based agent (SB3's model.zip, a .pkl, given as a file or in a directory) is
+        refused with an :class:`agents.AgentLoadError` unless ``trust_pickle`` (unpickling
+        runs any code the file holds).
+        """
         p = Path(path)
-        if not (p.is_dir() or p.name in ("model.zip", "card.json")):
+        if not (p.is_dir() or p.name in AGENT_FILES or p.suffix.lower() in PICKLE_SUFFIXES):
             return None
         _require_rl()
-        return AgentFactory.of(os.path.basename(os.path.normpath(path)), os.path.abspath(path))
+        name = os.path.basename(os.path.normpath(path))
+        return AgentFactory.of(name, os.path.abspath(path), trust_pickle)
+
+    def export(
+        self, src: str, out: str, overwrite: bool = False, env_id: str | None = None
+    ) -> Path:
+        """``nh-envs export SRC --out DIR``: a trusted SB3 model directory to the safe format
+        (it UNPICKLES ``src``: :func:`agents.legacy.export`)."""
+        _require_rl()
+        from .legacy import export
+
+        return export(src, out, overwrite=overwrite, env_id=env_id)
 
     def train(self, argv: Sequence[str]) -> int:
         """``nh-envs train ARGV`` (:mod:`agents.cli`)."""

@@ -7,7 +7,12 @@ One run trains one of stable-baselines3's PPO, SAC or TD3 **as it is**
 through :func:`nh_envs.evaluation.evaluate` on held-out seeds and checkpoints
 (:mod:`agents.callbacks`), optional TensorBoard, and writes to ``--out``::
 
-    model.zip  vecnormalize.pkl  card.json  learning_curve.png  [checkpoints/]  [tb/]
+    card.json  model.safetensors  [obs_normalization.npz]  learning_curve.png
+    [checkpoints/]  [tb/]
+
+the final agent in the safe format (:mod:`agents.safe_format`: reading it runs no code); the
+checkpoints are SB3's own pickle-based ``model_<steps>_steps.zip`` (+ VecNormalize), kept for
+resuming a run.
 
 The arguments and the YAML configs are :mod:`agents.config`; the card and the plot
 :mod:`agents.card`. The same seed and config give the same model (tested on a short run).
@@ -56,7 +61,7 @@ def train(args: TrainArgs) -> Path:
     t0, c0 = time.perf_counter(), time.process_time()
     model.learn(total_timesteps=cfg.timesteps, callback=callbacks, progress_bar=args.progress_bar)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    _save(model, venv, cfg, out)
+    saved = _save(model, venv, cfg, out)
 
     t1 = time.perf_counter()
     final, compare = _final_evaluation(model, venv, cfg, args.env, env_kwargs, task, name)
@@ -80,7 +85,7 @@ def train(args: TrainArgs) -> Path:
         history=history,
         monitor_rows=monitor_rows(venv),
     )
-    write_card(out / "card.json", run)
+    write_card(out / "card.json", run, saved)
     title = f"{name}: {cfg.algo} on {args.env}, seed {args.seed}"
     plot_learning_curve(out / "learning_curve.png", run.monitor_rows, history, title, compare)
     venv.close()
@@ -100,11 +105,16 @@ def _tensorboard_dir(args: TrainArgs, out: Path) -> str | None:
     return str(out / "tb")
 
 
-def _save(model: Any, venv: Any, cfg: AgentConfig, out: Path) -> None:
-    """``model.zip`` and, if the run normalises, ``vecnormalize.pkl``."""
-    model.save(str(out / "model.zip"))
-    if cfg.normalize.enabled:
-        venv.save(str(out / "vecnormalize.pkl"))
+def _save(model: Any, venv: Any, cfg: AgentConfig, out: Path) -> dict[str, Any]:
+    """The trained agent in the safe format: ``model.safetensors`` and, if the run normalises
+    observations, ``obs_normalization.npz``; returns the card's entries for them."""
+    from .safe_format import save_agent
+
+    if cfg.normalize.enabled and cfg.normalize.norm_obs:
+        return save_agent(
+            out, model.policy, cfg.algo, venv.obs_rms, float(venv.clip_obs), float(venv.epsilon)
+        )
+    return save_agent(out, model.policy, cfg.algo)
 
 
 def _final_evaluation(
