@@ -10,8 +10,10 @@ and a value of ``nh-envs bench --policies``. It loads either
 * a plugin object with ``names()`` (the policy names; an ``ImportError`` means its
   dependencies are missing: the group is listed as unavailable, with that message) and
   ``get(name, **options)`` (a factory), and optionally ``load(path)`` (a factory for a policy
-  saved at ``path``, or ``None`` if the path is not one of its own), ``train(argv) -> int``
-  (``nh-envs train``) and ``details = False`` (``nh-envs list`` prints names only, when
+  saved at ``path``, or ``None`` if the path is not one of its own; ``load(path,
+  trust_pickle=True)`` when the user allows pickle-based files, which can run code),
+  ``train(argv) -> int`` (``nh-envs train``), ``export(src, out, overwrite, env_id)``
+  (``nh-envs export``) and ``details = False`` (``nh-envs list`` prints names only, when
   describing a policy is slow).
 
 A name is looked up in the groups in order: ``baselines``, ``agents``, then the others
@@ -159,7 +161,7 @@ def provider(group: str, among: Sequence[Provider] | None = None) -> Provider | 
     return None
 
 
-def _load_path(path: str, provs: Sequence[Provider]) -> Any:
+def _load_path(path: str, provs: Sequence[Provider], trust_pickle: bool = False) -> Any:
     notes = []
     for p in provs:
         try:
@@ -173,7 +175,7 @@ def _load_path(path: str, provs: Sequence[Provider]) -> Any:
         if not ok:
             notes.append(f"{p.group}: {note}")
             continue
-        factory = load(path)
+        factory = load(path, trust_pickle=True) if trust_pickle else load(path)
         if factory is not None:
             return as_factory(factory)
     if notes:
@@ -181,7 +183,9 @@ def _load_path(path: str, provs: Sequence[Provider]) -> Any:
     raise ValueError(f"{path!r}: no installed policy package loads this path")
 
 
-def _resolve(policy: Any, provs: Sequence[Provider], options: Mapping[str, Any]) -> Any:
+def _resolve(
+    policy: Any, provs: Sequence[Provider], options: Mapping[str, Any], trust_pickle: bool = False
+) -> Any:
     if not isinstance(policy, (str, os.PathLike)):
         if options:
             raise TypeError("options apply to policy names only")
@@ -201,7 +205,7 @@ def _resolve(policy: Any, provs: Sequence[Provider], options: Mapping[str, Any])
     if os.path.exists(name):
         if options:
             raise TypeError(f"options {sorted(options)} apply to policy names, not {name!r}")
-        return _load_path(name, provs)
+        return _load_path(name, provs, trust_pickle)
     groups = ", ".join(p.group for p in provs)
     raise ValueError(
         f"unknown policy {name!r}: not an installed policy ({groups}) or an existing path; "
@@ -209,12 +213,13 @@ def _resolve(policy: Any, provs: Sequence[Provider], options: Mapping[str, Any])
     )
 
 
-def resolve_policy(policy: Any, **options: Any) -> Any:
+def resolve_policy(policy: Any, *, trust_pickle: bool = False, **options: Any) -> Any:
     """A checked policy factory from a name, a path, a factory or a ``predict`` object.
 
-    ``options`` go to the group's ``get`` (a baseline's gains).
+    ``options`` go to the group's ``get`` (a baseline's gains); ``trust_pickle`` lets a path
+    be a pickle-based file (unpickling runs any code it holds: files you trust only).
     """
-    return _resolve(policy, providers(), options)
+    return _resolve(policy, providers(), options, trust_pickle)
 
 
 def resolve_policies(policies: Iterable[Any]) -> list[Any]:

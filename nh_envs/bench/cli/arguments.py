@@ -6,7 +6,14 @@ import argparse
 
 from ...evaluation import EVAL_SEED_BASE
 
-__all__ = ["positive_int", "add_policy_env", "add_seed", "add_n_jobs", "add_json"]
+__all__ = [
+    "positive_int",
+    "add_policy_env",
+    "add_seed",
+    "add_n_jobs",
+    "add_json",
+    "add_trust_pickle",
+]
 
 
 def positive_int(text: str) -> int:
@@ -40,3 +47,14 @@ def add_n_jobs(p: argparse.ArgumentParser, default: int, help: str) -> None:
 
 def add_json(p: argparse.ArgumentParser, help: str) -> None:
     p.add_argument("--json", action="store_true", help=help)
+
+
+def add_trust_pickle(p: argparse.ArgumentParser) -> None:
+    """``--trust-pickle``: allow a pickle-based agent (it can run any code)."""
+    p.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help="also load a pickle-based agent (SB3's model.zip, vecnormalize.pkl): unpickling "
+        "runs any code the file holds (ARBITRARY CODE EXECUTION), so only for files you trust; "
+        "nh-envs export converts one to the safe format once",
+    )

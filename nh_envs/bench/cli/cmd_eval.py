@@ -8,7 +8,14 @@ import math
 from collections.abc import Sequence
 
 from ...evaluation.metrics import METRICS
-from .arguments import add_json, add_n_jobs, add_policy_env, add_seed, positive_int
+from .arguments import (
+    add_json,
+    add_n_jobs,
+    add_policy_env,
+    add_seed,
+    add_trust_pickle,
+    positive_int,
+)
 from .common import check_env_id, parse_env_kwargs, progress_bar
 from .table import fmt, table
 
@@ -18,6 +25,7 @@ DESCRIPTION = "Evaluate a policy on an env and print its metrics."
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_policy_env(p)
+    add_trust_pickle(p)
     p.add_argument("--episodes", type=positive_int, default=5, help="episodes (default 5)")
     add_seed(p, "first seed")
     add_n_jobs(p, default=1, help="processes (default 1)")
@@ -30,7 +38,7 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
 
     check_env_id(args.env)
     kw = parse_env_kwargs(args.env_kwargs)
-    spec = resolve_policy(args.policy)
+    spec = resolve_policy(args.policy, trust_pickle=args.trust_pickle)
     bar = progress_bar(args.episodes, f"eval {spec.name}", "ep") if not args.json else None
     try:
         res = evaluate(

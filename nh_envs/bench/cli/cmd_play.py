@@ -8,7 +8,7 @@ import os
 from collections.abc import Sequence
 from typing import Any
 
-from .arguments import add_policy_env, add_seed
+from .arguments import add_policy_env, add_seed, add_trust_pickle
 from .common import CLIError, check_env_id, parse_env_kwargs, progress_bar
 from .table import fmt
 from .video import VIDEO_EXTENSIONS, write_video
@@ -19,6 +19,7 @@ DESCRIPTION = "Run one episode with rendering: a pygame window, or a video file 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_policy_env(p)
+    add_trust_pickle(p)
     add_seed(p, "seed")
     p.add_argument("--video", default=None, help="write out.gif or out.mp4 instead of a window")
     p.add_argument("--fps", type=float, default=25.0, help="video frame rate (default 25)")
@@ -38,7 +39,7 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
         ext = os.path.splitext(args.video)[1].lower()
         if ext not in VIDEO_EXTENSIONS:
             raise CLIError(f"--video must end in .gif or .mp4, got {args.video!r}")
-    spec = resolve_policy(args.policy)
+    spec = resolve_policy(args.policy, trust_pickle=args.trust_pickle)
     frames: list[Any] = []
     mode = "rgb_array" if args.video else "human"
     fps = float(args.fps)
