@@ -215,7 +215,7 @@ def check_card(card: Any, where: str = CARD_FILE) -> dict[str, Any]:
             from .safe_format import check_policy_entry
 
             check_policy_entry("policy", card["policy"], card["algo"])
-    except ValueError as exc:  # InvalidTypeError is a ValueError too
+    except (TypeError, ValueError) as exc:  # known_keys raises a TypeError for unknown keys
         raise AgentLoadError(f"{where}: {exc}") from None
     return card
 

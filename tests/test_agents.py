@@ -102,33 +102,39 @@ def test_short_seeded_run_is_deterministic(tmp_path, algo):
     assert card["randomize"]["payload"] == [1.0, 1.3]
     assert set(card["final_eval"]["heldout"]) >= {"rmse_pos_ss", "torque_rate", "failed"}
     assert len(card["eval_history"]) >= 2  # the periodic one at 128 steps and the final one
-    for f in ("model.zip", "vecnormalize.pkl", "learning_curve.png"):
+    for f in ("model.safetensors", "obs_normalization.npz", "learning_curve.png"):
         assert (a / f).is_file()
+    assert not (a / "model.zip").exists() and not (a / "vecnormalize.pkl").exists()
+    assert card["format"] == 2 and set(card["files"]) == {
+        "model.safetensors",
+        "obs_normalization.npz",
+    }
     assert list((a / "checkpoints").glob("model_*_steps.zip"))
     if algo == "ppo":  # a different seed gives a different model
         c = _train(tmp_path, algo, "c", seed=1)
         assert any(not np.array_equal(x, y) for x, y in zip(pa, _params(c)))
 
 
-def test_save_load_predict_round_trip(tmp_path):
+def test_save_load_predict_round_trip(tmp_path, monkeypatch):
+    import agents.training
+
+    env = gym.make("nh_envs/Tracking-v0", **ENV_KW)
+    obs, _ = env.reset(seed=5)
+    batch = np.stack([obs, obs * 0.5])
+    expected = {}
+    save = agents.training._save
+
+    def spy(model, venv, cfg, out):  # the trained model as it is in memory, before saving
+        expected["a"] = model.predict(venv.normalize_obs(batch), deterministic=True)[0]
+        return save(model, venv, cfg, out)
+
+    monkeypatch.setattr(agents.training, "_save", spy)
     out = _train(tmp_path, "ppo", "rt")
     pol = agents.load(out)
     assert pol.observation_mode == "task" and pol.tasks == ("tracking",)
     assert pol.wrap_env("env") == "env"  # not residual: the env as is
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
-
-    env = gym.make("nh_envs/Tracking-v0", **ENV_KW)
-    obs, _ = env.reset(seed=5)
-    venv = VecNormalize.load(
-        str(out / "vecnormalize.pkl"),
-        DummyVecEnv([lambda: gym.make("nh_envs/Tracking-v0", **ENV_KW)]),
-    )
-    model = PPO.load(str(out / "model.zip"))
-    batch = np.stack([obs, obs * 0.5])
-    expected, _ = model.predict(venv.normalize_obs(batch), deterministic=True)
     got, state = pol.predict(batch, state=None, episode_start=np.ones(2, bool))
-    np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-7)
+    np.testing.assert_array_equal(got, expected["a"])
     assert state is None
     single, _ = pol.predict(obs)
     assert single.shape == (2,)
@@ -164,17 +170,17 @@ def test_load_errors_name_the_file_and_the_problem(tmp_path):
     with pytest.raises(AgentLoadError, match="stable-baselines3 1.8.0"):
         load(out)
     card.write_text(good)
-    (out / "vecnormalize.pkl").write_bytes(b"garbage")
-    with pytest.raises(AgentLoadError, match=r"vecnormalize\.pkl: corrupt"):
+    (out / "obs_normalization.npz").write_bytes(b"garbage")
+    with pytest.raises(AgentLoadError, match=r"obs_normalization\.npz: corrupt"):
         load(out)
-    (out / "vecnormalize.pkl").unlink()
-    with pytest.raises(AgentLoadError, match=r"vecnormalize\.pkl: missing"):
+    (out / "obs_normalization.npz").unlink()
+    with pytest.raises(AgentLoadError, match=r"obs_normalization\.npz: missing"):
         load(out)
-    (out / "model.zip").write_bytes(b"not a zip")
-    with pytest.raises(AgentLoadError, match=r"model\.zip: corrupt"):
+    (out / "model.safetensors").write_bytes(b"not safetensors")
+    with pytest.raises(AgentLoadError, match=r"model\.safetensors: corrupt"):
         load(out)
-    (out / "model.zip").unlink()
-    with pytest.raises(AgentLoadError, match=r"model\.zip: missing"):
+    (out / "model.safetensors").unlink()
+    with pytest.raises(AgentLoadError, match=r"model\.safetensors: missing"):
         load(out)
 
 
