@@ -37,6 +37,8 @@ __all__ = [
     "CARD_FILE",
     "read_card",
     "check_card",
+    "norm_obs",
+    "is_json_value",
 ]
 
 #: the card format this version writes: an agent in the safe format (agents.safe_format)

@@ -204,11 +204,12 @@ def load(
     torch.set_num_threads(1)
     directory = _resolve(path_or_name)
     if not (directory / CARD_FILE).is_file() and (directory / "model.zip").is_file():
-        from .legacy import refusal
+        from .legacy import PICKLE_RISK
 
-        raise refusal(
-            directory / "model.zip",
-            f"it has no {CARD_FILE}: nh-envs export {directory} --env ID --out DIR",
+        raise AgentLoadError(
+            f"{directory / 'model.zip'}: a pickle-based stable-baselines3 model without "
+            f"{CARD_FILE}; refused. If you trust it ({PICKLE_RISK}), convert it to the safe "
+            f"format with: nh-envs export {directory} --env ID --out DIR"
         )
     card = read_card(directory)
     if card["format"] == LEGACY_CARD_FORMAT:

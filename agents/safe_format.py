@@ -387,9 +387,9 @@ def _load_stats(path: Path, data: bytes, n_obs: tuple[int, ...]) -> tuple[ObsSta
     for key, a in arrays.items():
         if a.dtype.kind != "f" or not np.all(np.isfinite(a)):
             raise AgentLoadError(f"{path}: {key} must hold finite floats, got {a.dtype} {a!r}")
-        if (a.shape != n_obs) if key in ("mean", "var") else (a.shape != ()):
-            want = n_obs if key in ("mean", "var") else "a scalar"
-            raise AgentLoadError(f"{path}: {key} has shape {a.shape}, expected {want}")
+        want = n_obs if key in ("mean", "var") else ()
+        if a.shape != want:
+            raise AgentLoadError(f"{path}: {key} has shape {a.shape}, expected {want or 'scalar'}")
     if np.any(arrays["var"] < 0) or arrays["clip_obs"] <= 0 or arrays["epsilon"] <= 0:
         raise AgentLoadError(f"{path}: var must be >= 0 and clip_obs, epsilon > 0")
     stats = ObsStats(arrays["mean"], arrays["var"], float(arrays["count"]))

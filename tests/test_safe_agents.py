@@ -115,7 +115,9 @@ def test_crafted_pickles_run_no_code_through_agents_load(tmp_path):
     for path in attempts:
         with pytest.raises(AgentLoadError, match="arbitrary code execution") as err:
             load(path)
-        assert "pickle-based" in str(err.value) and "trust_pickle" in str(err.value)
+        msg = str(err.value)
+        assert "pickle-based" in msg and "nh-envs export" in msg
+        assert ("trust_pickle" in msg) == (path not in (bare, bare / "model.zip")), msg
         assert not marker.exists(), path
     # the agents plug-in (what nh-envs eval resolves a path with) refuses the same way
     from agents.plugin import plugin
