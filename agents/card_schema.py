@@ -20,7 +20,6 @@ from nh_envs.validation import (
     InvalidTypeError,
     boolean,
     integer,
-    is_real,
     known_keys,
     nonneg,
     positive,
@@ -28,6 +27,7 @@ from nh_envs.validation import (
 )
 
 from .algorithms import check_algo
+from .policy_schema import check_policy_entry, is_json_value
 from .residual import MAX_SCALE
 
 __all__ = [
@@ -185,7 +185,7 @@ _FIELDS: dict[str, Callable[[str, Any], Any]] = {
     "eval_history": _list,
     "train_episodes": _list,
     "created": _text,
-    "policy": _dict,  # its entries: agents.safe_format.check_policy_entry
+    "policy": _dict,  # its entries: agents.policy_schema.check_policy_entry
     "files": _files,
     "exported": _dict,
 }
@@ -214,8 +214,6 @@ def check_card(card: Any, where: str = CARD_FILE) -> dict[str, Any]:
             if key in card:
                 check(key, card[key])
         if fmt == CARD_FORMAT:
-            from .safe_format import check_policy_entry
-
             check_policy_entry("policy", card["policy"], card["algo"])
     except (TypeError, ValueError) as exc:  # known_keys raises a TypeError for unknown keys
         raise AgentLoadError(f"{where}: {exc}") from None
@@ -250,15 +248,3 @@ def read_card(directory: Path) -> dict[str, Any]:
             f"{sb3.__version__} (major versions differ); install stable-baselines3=={sb3_card}"
         )
     return card
-
-
-def is_json_value(value: Any) -> bool:
-    """A JSON value: None, a bool, a finite or infinite number, a string, or lists and
-    string-keyed dicts of them (what a card may hold)."""
-    if value is None or isinstance(value, (bool, str)) or is_real(value):
-        return True
-    if isinstance(value, (list, tuple)):
-        return all(is_json_value(v) for v in value)
-    if isinstance(value, dict):
-        return all(isinstance(k, str) and is_json_value(v) for k, v in value.items())
-    return False

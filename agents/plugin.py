@@ -116,9 +116,9 @@ class AgentsPlugin:
         self, src: str, out: str, overwrite: bool = False, env_id: str | None = None
     ) -> Path:
         """``nh-envs export SRC --out DIR``: a trusted SB3 model directory to the safe format
-        (it UNPICKLES ``src``: :func:`agents.legacy.export`)."""
+        (it UNPICKLES ``src``: :func:`agents.export.export`)."""
         _require_rl()
-        from .legacy import export
+        from .export import export
 
         return export(src, out, overwrite=overwrite, env_id=env_id)
 

@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import hashlib
 import importlib
-import inspect
 import io
 import math
 from collections.abc import Mapping
@@ -44,16 +43,19 @@ from typing import Any
 import numpy as np
 
 from nh_envs.validation import (
-    InvalidTypeError,
-    boolean,
     choice,
-    integer,
-    known_keys,
-    real,
 )
 
-from .algorithms import algo_class
-from .card_schema import AgentLoadError, is_json_value, norm_obs
+from .card_schema import AgentLoadError, norm_obs
+from .policy_schema import (
+    CLASS_ARGS,
+    REBUILT,
+    SPACE_DTYPES,
+    check_policy_entry,
+    is_json_value,
+    kwarg_names,
+    policy_class,
+)
 
 __all__ = [
     "WEIGHTS_FILE",
@@ -72,20 +74,6 @@ WEIGHTS_FILE = "model.safetensors"
 #: the observation statistics of an agent directory (when the agent normalises)
 STATS_FILE = "obs_normalization.npz"
 
-#: the class-valued constructor arguments: module, and the class names a card may give
-_CLASSES: dict[str, tuple[str, tuple[str, ...]]] = {
-    "activation_fn": (
-        "torch.nn",
-        ("Tanh", "ReLU", "ELU", "LeakyReLU", "GELU", "SiLU", "Sigmoid", "Softplus", "Identity"),
-    ),
-    "features_extractor_class": ("stable_baselines3.common.torch_layers", ("FlattenExtractor",)),
-    "optimizer_class": ("torch.optim", ("Adam", "AdamW", "SGD", "RMSprop")),
-}
-#: constructor arguments the loader makes itself (not in the card's kwargs)
-_REBUILT = ("self", "observation_space", "action_space", "lr_schedule")
-_MAYBE_BOOL = ("use_sde", "ortho_init", "normalize_images", "share_features_extractor")
-_MAYBE_NONE_BOOL = ("squash_output", "full_std", "use_expln")  # ActorCriticPolicy: None if no SDE
-_SPACE_DTYPES = ("float32", "float64")
 _STATS_KEYS = ("mean", "var", "count", "clip_obs", "epsilon")
 
 
@@ -103,20 +91,11 @@ def sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def policy_class(algo: str) -> Any:
-    """The SB3 policy class of an algorithm id: its ``MlpPolicy`` (what nh-envs trains)."""
-    return algo_class(algo).policy_aliases["MlpPolicy"]
-
-
-def _kwarg_names(cls: Any) -> list[str]:
-    return [p for p in inspect.signature(cls.__init__).parameters if p not in _REBUILT]
-
-
 # --- the card's policy entry: writing ---------------------------------------------------------
 
 
 def _class_name(key: str, value: Any) -> str:
-    module, names = _CLASSES[key]
+    module, names = CLASS_ARGS[key]
     name = getattr(value, "__name__", repr(value))
     if name not in names or getattr(importlib.import_module(module), name, None) is not value:
         raise ValueError(
@@ -131,7 +110,7 @@ def _space_entry(space: Any) -> dict[str, Any]:
     if not isinstance(space, spaces.Box):
         raise ValueError(f"the safe format saves Box spaces only, got {space!r}")
     dtype = np.dtype(space.dtype).name
-    choice("space dtype", dtype, _SPACE_DTYPES)
+    choice("space dtype", dtype, SPACE_DTYPES)
 
     def bounds(a: np.ndarray) -> list[Any]:
         return [float(x) if math.isfinite(x) else ("inf" if x > 0 else "-inf") for x in a.flat]
@@ -152,17 +131,17 @@ def policy_entry(policy: Any, algo: str) -> dict[str, Any]:
         raise ValueError(
             f"the safe format saves {algo}'s MlpPolicy ({cls.__name__}), got {type(policy).__name__}"
         )
-    names = _kwarg_names(cls)
+    names = kwarg_names(cls)
     params = policy._get_constructor_parameters()
     if "share_features_extractor" in names and hasattr(policy, "share_features_extractor"):
         params["share_features_extractor"] = bool(policy.share_features_extractor)
     kwargs: dict[str, Any] = {}
     for key, value in params.items():
-        if key in _REBUILT:
+        if key in REBUILT:
             continue
         if key not in names:
             raise ValueError(f"{cls.__name__} takes no argument {key!r}")
-        if key in _CLASSES:
+        if key in CLASS_ARGS:
             kwargs[key] = _class_name(key, value)
         elif is_json_value(value):
             kwargs[key] = _jsonable(value)
@@ -188,78 +167,6 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
-# --- the card's policy entry: checking and reading --------------------------------------------
-
-
-def _layers(name: str, value: Any) -> None:
-    if not isinstance(value, list):
-        raise InvalidTypeError(f"{name} must be a list of layer widths, got {value!r}")
-    for i, n in enumerate(value):
-        integer(f"{name}[{i}]", n, lo=1)
-
-
-def _check_kwarg(name: str, key: str, value: Any) -> None:
-    label = f"{name}.{key}"
-    if key in _CLASSES:
-        choice(label, value, _CLASSES[key][1])
-    elif key == "net_arch":
-        if isinstance(value, dict):
-            for part, widths in value.items():
-                _layers(f"{label}.{part}", widths)
-        else:
-            _layers(label, value)
-    elif key in _MAYBE_BOOL or (key in _MAYBE_NONE_BOOL and value is not None):
-        boolean(label, value)
-    elif key in ("log_std_init", "clip_mean"):
-        real(label, value)
-    elif key == "n_critics":
-        integer(label, value, lo=1)
-    elif key.endswith("_kwargs"):
-        if not (isinstance(value, dict) and is_json_value(value)):
-            raise InvalidTypeError(f"{label} must be a JSON object of numbers, got {value!r}")
-    elif not is_json_value(value):
-        raise InvalidTypeError(f"{label} must be a JSON value, got {value!r}")
-
-
-def _check_space(name: str, value: Any) -> None:
-    sp = known_keys(name, value, ("type", "shape", "dtype", "low", "high"))
-    for key in ("type", "shape", "dtype", "low", "high"):
-        if key not in sp:
-            raise ValueError(f"{name} needs {key!r}")
-    choice(f"{name}.type", sp["type"], ("Box",))
-    if not isinstance(sp["shape"], list) or not sp["shape"]:
-        raise InvalidTypeError(f"{name}.shape must be a list of sizes, got {sp['shape']!r}")
-    size = 1
-    for i, n in enumerate(sp["shape"]):
-        size *= integer(f"{name}.shape[{i}]", n, lo=1)
-    choice(f"{name}.dtype", sp["dtype"], _SPACE_DTYPES)
-    for key in ("low", "high"):
-        bound = sp[key]
-        if not isinstance(bound, list) or len(bound) != size:
-            raise InvalidTypeError(
-                f"{name}.{key} must be a list of {size} numbers ('inf', '-inf' for no bound), "
-                f"got {bound!r}"
-            )
-        for i, x in enumerate(bound):
-            if x not in ("inf", "-inf"):
-                real(f"{name}.{key}[{i}]", x)
-
-
-def check_policy_entry(name: str, entry: Any, algo: str) -> None:
-    """Check the card's ``policy`` entry (module docstring); a ``ValueError`` names the field."""
-    pe = known_keys(name, entry, ("class", "kwargs", "observation_space", "action_space"))
-    for key in ("class", "kwargs", "observation_space", "action_space"):
-        if key not in pe:
-            raise ValueError(f"{name} needs {key!r}")
-    cls = policy_class(algo)
-    choice(f"{name}.class", pe["class"], (cls.__name__,))
-    kwargs = known_keys(f"{name}.kwargs", pe["kwargs"], _kwarg_names(cls))
-    for key, value in kwargs.items():
-        _check_kwarg(f"{name}.kwargs", key, value)
-    _check_space(f"{name}.observation_space", pe["observation_space"])
-    _check_space(f"{name}.action_space", pe["action_space"])
-
-
 def _space(entry: Mapping[str, Any]) -> Any:
     from gymnasium import spaces
 
@@ -272,7 +179,7 @@ def _space(entry: Mapping[str, Any]) -> Any:
 
 def _kwargs(entry: Mapping[str, Any]) -> dict[str, Any]:
     out = dict(entry)
-    for key, (module, _) in _CLASSES.items():
+    for key, (module, _) in CLASS_ARGS.items():
         if key in out:
             out[key] = getattr(importlib.import_module(module), out[key])
     return out

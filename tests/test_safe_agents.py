@@ -22,7 +22,8 @@ pytest.importorskip("torch")
 pytest.importorskip("safetensors")
 
 import agents  # noqa: E402
-from agents.legacy import UnsafeAgentWarning, export  # noqa: E402
+from agents.export import export  # noqa: E402
+from agents.legacy import UnsafeAgentWarning  # noqa: E402
 from agents.load import AgentLoadError, load  # noqa: E402
 from agents.safe_format import STATS_FILE, WEIGHTS_FILE, sha256  # noqa: E402
 from nh_envs.bench.cli import main  # noqa: E402
