@@ -15,7 +15,34 @@ Every classical controller of nh-envs is a :class:`Baseline`:
 ``make_baseline(name, env=None, nominal=None, **gains)`` builds one from :data:`BASELINES`,
 which the :func:`register_baseline` decorator fills and which refuses duplicate names.
 ``nominal`` is the :class:`~nh_envs.params.RobotParams` the controller believes: by default the
-env's *nominal* robot, never the plant's perturbed truth.
+env's *nominal* robot, never the plant's perturbed truth. An env that is not an nh-envs env
+(CartPole, Pendulum, anything without the nh-envs attributes ``observation_mode``,
+``observation_names``, ``config``, ``nominal_robot``) raises :class:`NotApplicableError` naming
+the env, and so does an nh-envs env of another task or observation mode. Gains are checked when
+the gains dataclass is built (:mod:`nh_envs.validation`: a wrong type raises a ``TypeError``, a
+wrong value a ``ValueError``, both naming ``Gains.field``).
+
+Robustness (one behaviour for every baseline, implemented here once):
+
+* **Invalid measurement: hold.** A row whose measurement has an entry that is non-finite or
+  beyond :attr:`Baseline.measurement_limit` in magnitude (``1e9`` in SI units: no quantity a
+  wheeled robot measures is that large, so it is a corrupted reading) is *held*: ``predict``
+  returns that row's previous action (zero before its first valid measurement) and leaves that
+  row's internal state exactly as it was; the law runs on the other rows only. The first held
+  step of an episode emits one ``RuntimeWarning`` per row; ``held_steps[i]`` counts the held
+  steps of row ``i``'s episode. This is what a real controller does with a dropped sample.
+* **Diverged law: zero torque.** A row where the law produces a non-finite torque or a
+  non-finite new internal state (or, on the one-row scalar path, a ``math`` domain or range
+  error) commands zero torque and keeps its previous internal state; it is flagged in
+  ``diverged`` and warns once per episode. The laws run under ``np.errstate(all="ignore")``, so
+  numpy's own floating-point warnings (or errors, under ``np.seterr(all="raise")``) never escape
+  ``predict``: this warning replaces them.
+
+So no non-finite number ever enters a controller's state (integrators, NN weights, EKF state and
+covariance, adaptive estimates, filters), and ``predict`` always returns a finite action.
+Contract for :meth:`Baseline.act`: it receives a private copy of the state of the rows it runs
+(it may replace the arrays of ``st`` or write into them); the base class commits them only
+where the result is finite.
 """
 
 from __future__ import annotations
@@ -28,6 +55,7 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 
 from nh_envs.params import RobotParams, get_robot
+from nh_envs.validation import boolean, integer, positive
 
 __all__ = [
     "Baseline",
@@ -35,12 +63,18 @@ __all__ = [
     "register_baseline",
     "make_baseline",
     "env_attr",
+    "env_label",
     "NotApplicableError",
 ]
 
+_NO_ROWS = np.zeros(0, dtype=int)
+
+#: the attributes of an nh-envs env a baseline reads (their absence: not an nh-envs env)
+_NH_ENV_ATTRS = ("observation_mode", "observation_names", "config", "nominal_robot")
+
 
 class NotApplicableError(ValueError):
-    """The baseline cannot run this env (wrong task or observation mode)."""
+    """The baseline cannot run this env (not an nh-envs env, wrong task or observation mode)."""
 
 
 def env_attr(env: Any, name: str) -> Any:
@@ -59,8 +93,26 @@ def env_attr(env: Any, name: str) -> Any:
     raise AttributeError(f"{type(env).__name__} has no attribute {name!r}")
 
 
+def env_label(env: Any) -> str:
+    """A name for ``env`` in messages: its registered id and class, e.g. ``'CartPole-v1'
+    (CartPoleEnv)``, or the class alone."""
+    try:
+        spec = env_attr(env, "spec")
+    except Exception:  # noqa: BLE001  (any env: a label must never fail)
+        spec = None
+    cls = type(getattr(env, "unwrapped", env)).__name__
+    env_id = getattr(spec, "id", None)
+    return f"{env_id!r} ({cls})" if env_id else cls
+
+
+def _is_math_error(exc: BaseException) -> bool:
+    """An arithmetic error of the ``math`` scalar path (``math.sin(inf)``, ``x / 0.0``)."""
+    return isinstance(exc, ArithmeticError) or str(exc) in ("math domain error", "math range error")
+
+
 class Baseline:
-    """Base class: decoding, per-env state, saturation. Subclasses implement :meth:`act`."""
+    """Base class: decoding, per-env state, saturation, robustness (module docstring).
+    Subclasses implement :meth:`act`."""
 
     #: registry name, set by :func:`register_baseline`
     name: ClassVar[str] = ""
@@ -70,6 +122,9 @@ class Baseline:
     tasks: ClassVar[tuple[str, ...]] = ("tracking",)
     #: the frozen gains dataclass of the law (defaults: the paper's values)
     Gains: ClassVar[type] = type(None)
+    #: a measurement entry beyond this magnitude is a corrupted reading: the row is held
+    #: (module docstring) [SI units]
+    measurement_limit: ClassVar[float] = 1e9
 
     def __init__(
         self,
@@ -83,9 +138,11 @@ class Baseline:
         seed: int = 0,
         **gains: Any,
     ) -> None:
+        oracle = boolean("oracle", oracle)
         if oracle and not getattr(self, "supports_oracle", False):
             raise TypeError(f"baseline {self.name!r} has no oracle mode (backstepping does)")
         if env is not None:
+            self._check_nh_env(env)
             mode = env_attr(env, "observation_mode")
             if mode != self.observation_mode:
                 raise NotApplicableError(
@@ -109,16 +166,32 @@ class Baseline:
             )
         self.task = task
         self.nominal: RobotParams = get_robot(nominal)
-        self.oracle = bool(oracle)
+        self.oracle = oracle
         self.observation_names = tuple(observation_names)
         self._index = {n: i for i, n in enumerate(self.observation_names)}
-        self.dt = float(dt)
-        self.seed = int(seed)
+        self.dt = positive("dt", dt, unit="s")
+        self.seed = integer("seed", seed)
         self.gains = self._make_gains(gains)
         self._state: dict[str, np.ndarray] | None = None
         self._n = 0
-        #: rows whose law produced a non-finite torque this episode (zero torque was sent)
+        self._held = np.zeros((0, 2), dtype=np.float32)  # the last action of each row
+        self._warned = np.zeros((0, 2), dtype=bool)  # [held, diverged] warned this episode
+        #: rows whose law produced a non-finite result this episode (zero torque was sent)
         self.diverged = np.zeros(0, dtype=bool)
+        #: per row, the steps of this episode held on an invalid measurement
+        self.held_steps = np.zeros(0, dtype=int)
+
+    def _check_nh_env(self, env: Any) -> None:
+        """:class:`NotApplicableError` naming ``env`` if it is not an nh-envs env."""
+        for attr in _NH_ENV_ATTRS:
+            try:
+                env_attr(env, attr)
+            except AttributeError:
+                raise NotApplicableError(
+                    f"baseline {self.name!r} runs nh-envs envs only; the env {env_label(env)} "
+                    f"is not one (it has no {attr!r}); make one with "
+                    f"gym.make('nh_envs/...', observation={self.observation_mode!r})"
+                ) from None
 
     # -- gains --------------------------------------------------------------------------
     def _make_gains(self, gains: dict[str, Any]) -> Any:
@@ -150,14 +223,30 @@ class Baseline:
         """Fresh internal state for ``n`` envs (override; arrays with leading dim ``n``)."""
         return {}
 
+    def _start(self, n: int) -> None:
+        """A fresh state and bookkeeping for a batch of ``n`` envs."""
+        self._n = n
+        self._state = self.initial_state(n)
+        self._held = np.zeros((n, 2), dtype=np.float32)
+        self._warned = np.zeros((n, 2), dtype=bool)
+        self.diverged = np.zeros(n, dtype=bool)
+        self.held_steps = np.zeros(n, dtype=int)
+
     def reset(self, rows: np.ndarray | None = None) -> None:
-        """Reset the internal state of ``rows`` (all by default)."""
+        """Reset the internal state of ``rows`` (all by default): a new episode there."""
         if self._state is None or rows is None:
-            self._state = self.initial_state(self._n) if self._n else None
+            if self._n:
+                self._start(self._n)
+            else:
+                self._state = None
             return
         fresh = self.initial_state(self._n)
         for k, v in fresh.items():
             self._state[k][rows] = v[rows]
+        self._held[rows] = 0.0
+        self._warned[rows] = False
+        self.diverged[rows] = False
+        self.held_steps[rows] = 0
 
     # -- the SB3 protocol -------------------------------------------------------------------
     def predict(
@@ -171,43 +260,96 @@ class Baseline:
         single = obs.ndim == 1
         if single:
             obs = obs[None, :]
-        if obs.shape[1] != len(self.observation_names):
+        if obs.ndim != 2 or obs.shape[1] != len(self.observation_names):
             raise ValueError(
                 f"baseline {self.name!r} expects observations of length "
-                f"{len(self.observation_names)} (the env's measurement), got {obs.shape[1]}"
+                f"{len(self.observation_names)} (the env's measurement), got shape "
+                f"{np.shape(observation)}"
             )
         n = obs.shape[0]
         if self._state is None or n != self._n:
-            self._n = n
-            self._state = self.initial_state(n)
-            self.diverged = np.zeros(n, dtype=bool)
+            self._start(n)
         elif episode_start is not None:
             rows = np.flatnonzero(np.asarray(episode_start, dtype=bool).reshape(-1))
             if rows.size:
                 self.reset(rows)
-                self.diverged[rows] = False
-        torque = self.act(obs, self._state)
-        bad = ~np.all(np.isfinite(torque), axis=1)
-        if bad.any():
-            # a law that diverged numerically (e.g. adaptive weights under saturation) commands
-            # zero torque on those rows instead of handing the env a NaN; it is reported
-            rows = np.flatnonzero(bad)
-            warnings.warn(
-                f"baseline {self.name!r} produced non-finite torques in env rows "
-                f"{rows.tolist()}; commanding zero torque there",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-            self.diverged[rows] = True
-            torque = np.where(bad[:, None], 0.0, torque)
+        if np.abs(obs).max() <= self.measurement_limit:  # NaN compares false
+            action, failed = self._run(obs, None)
+        else:
+            valid = np.abs(obs).max(axis=1) <= self.measurement_limit
+            held = np.flatnonzero(~valid)
+            self.held_steps[held] += 1
+            self._warn(held, 0, "received a measurement with a non-finite entry or one beyond "
+                       f"±{self.measurement_limit:g}; holding the row's last action and its "
+                       "internal state")  # fmt: skip
+            rows = np.flatnonzero(valid)
+            action = self._held.copy()
+            failed = _NO_ROWS
+            if rows.size:
+                action[rows], failed = self._run(obs[rows], rows)
+        if failed.size:
+            self.diverged[failed] = True
+            self._warn(failed, 1, "produced a non-finite torque or internal state; commanding "
+                       "zero torque there and keeping the row's internal state")  # fmt: skip
+        self._held = action
+        out = action.copy()
+        return (out[0] if single else out), state
+
+    def _run(self, obs: np.ndarray, rows: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """The law on ``rows`` (all when None): their actions and the env rows that diverged.
+
+        The state of a row is committed only where its torque and its new state are finite.
+        """
+        old = self._state
+        assert old is not None
+        if rows is None:
+            work = {k: v.copy() for k, v in old.items()}
+        else:
+            work = {k: v[rows] for k, v in old.items()}  # fancy indexing: a copy
+        try:
+            with np.errstate(all="ignore"):
+                torque = np.asarray(self.act(obs, work), dtype=float)
+        except (ArithmeticError, ValueError) as exc:
+            if not _is_math_error(exc):
+                raise
+            torque = np.full((obs.shape[0], 2), np.nan)  # the scalar path's math error
+        if np.isfinite(torque).all() and all(np.isfinite(v).all() for v in work.values()):
+            failed = _NO_ROWS  # the usual case
+            if rows is None:
+                self._state = work
+            else:
+                for k, v in work.items():
+                    old[k][rows] = v
+        else:
+            ok = np.all(np.isfinite(torque), axis=1)
+            for v in work.values():
+                ok &= np.all(np.isfinite(v.reshape(len(v), -1)), axis=1)
+            env_rows = np.arange(self._n) if rows is None else rows
+            for k, v in work.items():
+                old[k][env_rows[ok]] = v[ok]
+            torque = np.where(ok[:, None], torque, 0.0)
+            failed = env_rows[~ok]
         action = np.clip(torque / self.nominal.torque_limit, -1.0, 1.0).astype(np.float32)
-        return (action[0] if single else action), state
+        return action, failed
+
+    def _warn(self, rows: np.ndarray, kind: int, what: str) -> None:
+        """One ``RuntimeWarning`` per episode and kind for the ``rows`` not warned yet."""
+        new = rows[~self._warned[rows, kind]]
+        if new.size:
+            self._warned[new, kind] = True
+            warnings.warn(
+                f"baseline {self.name!r}: env row(s) {new.tolist()} {what} (warned once per "
+                "episode)",
+                RuntimeWarning,
+                stacklevel=3,
+            )
 
     def __call__(self, observation: np.ndarray) -> np.ndarray:
         return self.predict(observation)[0]
 
     def act(self, obs: np.ndarray, st: dict[str, np.ndarray]) -> np.ndarray:
-        """The law: torques ``(n, 2)`` [N m] from observations ``(n, d)``; may update ``st``."""
+        """The law: torques ``(n, 2)`` [N m] from observations ``(n, d)``; may update ``st``
+        (a private copy: module docstring)."""
         raise NotImplementedError
 
 

@@ -40,7 +40,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from nh_envs.estimation import EKFNoise, ekf_initial, ekf_predict, ekf_update
-from nh_envs.validation import nonneg, pair, real_fields
+from nh_envs.validation import nonneg, pair, positive, real_fields, triple
 
 from .base import Baseline, register_baseline
 from .measurement import read_measurement
@@ -73,7 +73,14 @@ class EkfKanayamaGains(WheelPIGains):
         nonneg(f"{o}.excitation_time", self.excitation_time, unit="s")
         speeds = pair(f"{o}.excitation_speeds", self.excitation_speeds)
         object.__setattr__(self, "excitation_speeds", speeds)
-        self.noise()  # validates the EKF fields
+        # the EKF fields, named here (EKFNoise checks them again, under its own name)
+        sigma = triple(f"{o}.sigma_pose", self.sigma_pose, lo=0.0, lo_open=True)
+        object.__setattr__(self, "sigma_pose", sigma)
+        nonneg(f"{o}.sigma_wheel", self.sigma_wheel, unit="rad/s")
+        nonneg(f"{o}.q_xy", self.q_xy, unit="m/√s")
+        nonneg(f"{o}.q_theta", self.q_theta, unit="rad/√s")
+        positive(f"{o}.prior_rel", self.prior_rel)
+        self.noise()
 
     def noise(self) -> EKFNoise:
         """The filter's :class:`~nh_envs.estimation.EKFNoise` (q_r = q_b = 0: constant r, b)."""

@@ -33,9 +33,28 @@ Law (per env; batched over envs with stacked matrix products)::
     τ  = B̄⁻¹ τ̄                                                         (eq. (12), τ̄ = B̄ τ)
     dŴ/dt = F σ̂ e_cᵀ − F σ̂' V̂ᵀ x e_cᵀ − κ F ‖e_c‖ Ŵ                     (eq. (53a))
     dV̂/dt = G x (σ̂'ᵀ Ŵ e_c)ᵀ − κ G ‖e_c‖ V̂                             (eq. (53b))
+    Ŵ ← Π(Ŵ),  V̂ ← Π(V̂),   Π(A) = A min(1, Z_B/‖A‖_F)                 (projection, below)
 
 The weights are integrated by explicit Euler at the control period, after the torque of the step is
-computed from the current weights. ``Ŵ(0) = 0`` (no off-line learning); ``V̂(0)`` is drawn
+computed from the current weights, then projected.
+
+Weight bound (*chosen*; the discrete-time counterpart of the boundedness of Fierro & Lewis (1997),
+§4.3). In continuous time the e-modification terms ``−κ F ‖e_c‖ Ŵ``, ``−κ G ‖e_c‖ V̂`` keep the
+weights bounded (uniformly ultimately bounded, Fierro & Lewis's ref. 24). Explicit Euler loses that
+when the error is large: the decay alone multiplies the weights by ``1 − κ f ‖e_c‖ dt``, which
+over-corrects once ``κ f ‖e_c‖ dt > 2`` (``‖e_c‖ > 100`` at the §5.2 gains and dt = 0.02 s), and
+on a low-grip flexible plant the weights then grow geometrically to overflow (``‖V̂‖_F`` past
+1e86 within 20 s). So after each update each weight matrix is projected radially onto the ball
+``‖·‖_F ≤ Z_B`` (the standard parameter projection of adaptive control, e.g. P. Ioannou and J. Sun,
+*Robust Adaptive Control*, 1996): with ``F = f I``, ``G = g I`` it is the projection in the metric
+of the Lyapunov function's weight terms ``tr(W̃ᵀF⁻¹W̃)``, ``tr(ṼᵀG⁻¹Ṽ)``, so whenever the ideal
+weights lie in the ball (``Z_M ≤ Z_B``, enforced) it never moves the estimates away from them.
+``Z_B = 100``: about twice the largest block norm the paper experiments reach (``‖V̂‖_F`` 52 on
+``FierroLewis1997Parking-v0``, 50 on ``FierroLewis1997Vertical-v0``, 34 on
+``FierroLewis1997Line-v0``; ``tests/test_baselines_robust.py``), so it never binds there and
+their numbers are those of the unprojected law; it also caps the robustifying gain at
+``K_z (√2 Z_B + Z_M) ≈ 200``, inside the explicit-Euler limit below. ``weight_bound=math.inf``
+turns the projection off. ``Ŵ(0) = 0`` (no off-line learning); ``V̂(0)`` is drawn
 ``N(0, σ_V²)`` from the baseline's ``seed`` (with ``V̂(0) = 0`` too, every hidden unit would stay
 identical forever: ``docs/controllers.md`` §3). Each env of a batch has its own weights; an episode
 start redraws that env's weights from the same seed (same start, same run).
@@ -63,7 +82,7 @@ from typing import Any
 import numpy as np
 
 from nh_envs.dynamics.rigid import wheel_torques
-from nh_envs.validation import integer, real_fields
+from nh_envs.validation import integer, real, real_fields
 
 from .backstepping import command_and_rate
 from .base import Baseline, register_baseline
@@ -72,11 +91,13 @@ from .measurement import read_measurement, torque_rows
 
 __all__ = [
     "NNGains",
+    "check_nn_gains",
     "N_INPUTS",
     "network_inputs",
     "initial_weights",
     "nn_forward",
     "nn_weight_rates",
+    "project_weights",
     "nn_control",
     "nn_backstepping_law",
     "NNBackstepping",
@@ -88,8 +109,8 @@ N_INPUTS = 7
 
 @dataclass(frozen=True, slots=True)
 class NNGains(KanayamaGains):
-    """Fierro & Lewis (1997), §5.2 values; ``kz``, ``z_m`` and ``v_init_std`` chosen (module
-    docstring)."""
+    """Fierro & Lewis (1997), §5.2 values; ``kz``, ``z_m``, ``v_init_std`` and ``weight_bound``
+    chosen (module docstring)."""
 
     k4: float = 25.0  # K4 = k4 I, velocity gain on e_c [N s/m and N m s/rad]
     n_hidden: int = 10  # Nh, hidden sigmoid units
@@ -99,10 +120,25 @@ class NNGains(KanayamaGains):
     kz: float = 1.25  # K_z, robustifying gain (chosen)
     z_m: float = 20.0  # Z_M, bound on the ideal weights ‖Z‖_F (chosen)
     v_init_std: float = 0.3  # σ_V of V̂(0) ~ N(0, σ_V²) (docs/controllers.md §3)
+    weight_bound: float = 100.0  # Z_B: projection bound on ‖Ŵ‖_F and on ‖V̂‖_F (chosen); inf: off
 
     def __post_init__(self) -> None:
-        real_fields(self, positive_only=True, optional=False, skip=("n_hidden",))
-        integer(f"{type(self).__name__}.n_hidden", self.n_hidden, lo=1)
+        check_nn_gains(self)
+
+
+def check_nn_gains(g: NNGains, skip: tuple[str, ...] = ()) -> None:
+    """Validate the fields of :class:`NNGains` (of ``g``, maybe a subclass): every gain a finite
+    number > 0, ``n_hidden`` an integer >= 1, ``weight_bound`` > 0 (may be ``inf``) and >= ``z_m``
+    (the projection ball must contain the ideal weights, module docstring)."""
+    o = type(g).__name__
+    real_fields(g, positive_only=True, optional=False, skip=("n_hidden", "weight_bound", *skip))
+    integer(f"{o}.n_hidden", g.n_hidden, lo=1)
+    bound = real(f"{o}.weight_bound", g.weight_bound, lo=0.0, lo_open=True, finite=False)
+    if bound < g.z_m:
+        raise ValueError(
+            f"{o}.weight_bound must be >= {o}.z_m = {g.z_m!r} (the projection ball must contain "
+            f"the ideal weights), got {g.weight_bound!r}"
+        )
 
 
 def network_inputs(v: Any, w: Any, vc: Any, wc: Any, dvc: Any, dwc: Any) -> np.ndarray:
@@ -155,16 +191,31 @@ def nn_weight_rates(
     return dw, dv
 
 
+def project_weights(a: np.ndarray, bound: float) -> np.ndarray:
+    """``Π(A) = A min(1, Z_B/‖A‖_F)`` per env (``a`` is ``(n, ·, ·)``; module docstring).
+
+    Rows inside the ball are returned bit for bit.
+    """
+    norm = np.sqrt((a * a).sum(axis=(1, 2)))
+    out = norm > bound
+    if not out.any():
+        return a
+    scale = np.where(out, bound / np.where(out, norm, 1.0), 1.0)
+    return np.where(out[:, None, None], a * scale[:, None, None], a)
+
+
 def nn_control(
     x: np.ndarray, ec: np.ndarray, wh: np.ndarray, vh: np.ndarray, g: NNGains, dt: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One control step: ``τ̄`` ``(n, 2)`` (eqs. (50), (52)) and the Euler-updated weights."""
+    """One control step: ``τ̄`` ``(n, 2)`` (eqs. (50), (52)) and the Euler-updated, projected
+    weights."""
     f_hat, s, z = nn_forward(x, wh, vh)
     z_norm = np.sqrt((wh * wh).sum(axis=(1, 2)) + (vh * vh).sum(axis=(1, 2)))  # ‖Ẑ‖_F
     gamma = -g.kz * (z_norm + g.z_m)[:, None] * ec
     tau_bar = f_hat + g.k4 * ec - gamma
     dw, dv = nn_weight_rates(x, s, z, ec, wh, vh, g)
-    return tau_bar, wh + dt * dw, vh + dt * dv
+    bound = g.weight_bound
+    return tau_bar, project_weights(wh + dt * dw, bound), project_weights(vh + dt * dv, bound)
 
 
 def nn_backstepping_law(

@@ -31,9 +31,10 @@ period, ``x_r ← x_r + v_r dt``, from ``x_r(0) = 0`` (the cart starts at the ta
 backward manoeuvres.
 
 Gains: Fierro & Lewis (1997), §5.2, ``k = (10, 5, 4)``, ``K4 = diag(25, 25)``, ``k5 = 1``, NN as in
-§4.3 (with :mod:`baselines.nn_backstepping`'s ``K_z``, ``Z_M``). Chosen: ``g = "quadratic"``
-(eq. (42)). The switched law of eq. (54) is available, but as extracted (a unit excitation ``sin t``
-until ``‖e‖ < ε1``) it keeps the cart swinging and the robot never enters a small ball
+§4.3 (with :mod:`baselines.nn_backstepping`'s ``K_z``, ``Z_M`` and weight projection ``Z_B``).
+Chosen: ``g = "quadratic"`` (eq. (42)). The switched law of eq. (54) is available, but as
+extracted (a unit excitation ``sin t`` until ``‖e‖ < ε1``) it keeps the cart swinging and the
+robot never enters a small ball
 (``tests/test_baselines_fierro.py::test_parking_switched_excitation_stays_outside_a_small_ball``),
 while eq. (42)'s excitation fades with the error: from (−1, 1, 0) the robot settles inside 5 cm / 5°
 by ≈ 10 s with both variants (``test_fierro_parking_settles_in_a_small_ball``). Once ``v_r → 0`` the
@@ -49,13 +50,13 @@ from typing import Any
 import numpy as np
 
 from nh_envs.tasks import to_body_frame, tracking_errors, wrap_angle
-from nh_envs.validation import choice, integer, real_fields
+from nh_envs.validation import choice
 
 from .backstepping import backstepping_law, command_and_rate
 from .base import Baseline, register_baseline
 from .kanayama import error_rates
 from .measurement import Measured, lib, read_measurement, torque_rows
-from .nn_backstepping import NNGains, initial_weights, nn_backstepping_law
+from .nn_backstepping import NNGains, check_nn_gains, initial_weights, nn_backstepping_law
 
 __all__ = [
     "StabilizationGains",
@@ -83,10 +84,7 @@ class StabilizationGains(NNGains):
     def __post_init__(self) -> None:
         choice("StabilizationGains.variant", self.variant, _VARIANTS)
         choice("StabilizationGains.g_function", self.g_function, _G_FUNCTIONS)
-        real_fields(
-            self, positive_only=True, optional=False, skip=("variant", "g_function", "n_hidden")
-        )
-        integer("StabilizationGains.n_hidden", self.n_hidden, lo=1)
+        check_nn_gains(self, skip=("variant", "g_function"))
 
 
 def target_frame(z: Measured) -> tuple[Any, Any, Any]:
