@@ -30,7 +30,10 @@ Robustness (one behaviour for every baseline, implemented here once):
   returns that row's previous action (zero before its first valid measurement) and leaves that
   row's internal state exactly as it was; the law runs on the other rows only. The first held
   step of an episode emits one ``RuntimeWarning`` per row; ``held_steps[i]`` counts the held
-  steps of row ``i``'s episode. This is what a real controller does with a dropped sample.
+  steps of row ``i``'s episode. This is what a real controller does with a dropped sample. On
+  the next valid step, :attr:`Baseline.periods` tells the law how many control periods have
+  passed since the row last ran (the EKF of :mod:`baselines.ekf_kanayama` predicts over them);
+  the integrators simply miss the held periods.
 * **Diverged law: zero torque.** A row where the law produces a non-finite torque or a
   non-finite new internal state (or, on the one-row scalar path, a ``math`` domain or range
   error) commands zero torque and keeps its previous internal state; it is flagged in
@@ -180,6 +183,10 @@ class Baseline:
         self.diverged = np.zeros(0, dtype=bool)
         #: per row, the steps of this episode held on an invalid measurement
         self.held_steps = np.zeros(0, dtype=int)
+        self._since = np.ones(0)  # control periods since each row's last committed step
+        #: during :meth:`act`: the control periods since each of its rows last ran (1.0 unless
+        #: the row's measurements were held in between)
+        self.periods = np.ones(0)
 
     def _check_nh_env(self, env: Any) -> None:
         """:class:`NotApplicableError` naming ``env`` if it is not an nh-envs env."""
@@ -231,6 +238,7 @@ class Baseline:
         self._warned = np.zeros((n, 2), dtype=bool)
         self.diverged = np.zeros(n, dtype=bool)
         self.held_steps = np.zeros(n, dtype=int)
+        self._since = np.ones(n)
 
     def reset(self, rows: np.ndarray | None = None) -> None:
         """Reset the internal state of ``rows`` (all by default): a new episode there."""
@@ -247,6 +255,7 @@ class Baseline:
         self._warned[rows] = False
         self.diverged[rows] = False
         self.held_steps[rows] = 0
+        self._since[rows] = 1.0
 
     # -- the SB3 protocol -------------------------------------------------------------------
     def predict(
@@ -279,6 +288,7 @@ class Baseline:
             valid = np.abs(obs).max(axis=1) <= self.measurement_limit
             held = np.flatnonzero(~valid)
             self.held_steps[held] += 1
+            self._since[held] += 1.0
             self._warn(held, 0, "received a measurement with a non-finite entry or one beyond "
                        f"±{self.measurement_limit:g}; holding the row's last action and its "
                        "internal state")  # fmt: skip
@@ -306,6 +316,7 @@ class Baseline:
             work = {k: v.copy() for k, v in old.items()}
         else:
             work = {k: v[rows] for k, v in old.items()}  # fancy indexing: a copy
+        self.periods = self._since if rows is None else self._since[rows]
         try:
             with np.errstate(all="ignore"):
                 torque = np.asarray(self.act(obs, work), dtype=float)
@@ -317,9 +328,11 @@ class Baseline:
             failed = _NO_ROWS  # the usual case
             if rows is None:
                 self._state = work
+                self._since = np.ones(self._n)
             else:
                 for k, v in work.items():
                     old[k][rows] = v
+                self._since[rows] = 1.0
         else:
             ok = np.all(np.isfinite(torque), axis=1)
             for v in work.values():
@@ -327,6 +340,8 @@ class Baseline:
             env_rows = np.arange(self._n) if rows is None else rows
             for k, v in work.items():
                 old[k][env_rows[ok]] = v[ok]
+            self._since[env_rows[ok]] = 1.0
+            self._since[env_rows[~ok]] += 1.0  # a diverged row's state stays a step behind
             torque = np.where(ok[:, None], torque, 0.0)
             failed = env_rows[~ok]
         action = np.clip(torque / self.nominal.torque_limit, -1.0, 1.0).astype(np.float32)

@@ -20,6 +20,8 @@ Glossary
 Law (per control period)::
 
     X̂ ← EKF predict with the measured wheel speeds, then update with the measured pose
+        (the predict spans the control periods since the last step: more than one after
+        held measurements, :mod:`baselines.base`)
     φ̇_c = Ω_x                                  if t < T_x    (excitation)
     φ̇_c = ((v_c + b̂ ω_c)/r̂, (v_c − b̂ ω_c)/r̂)  otherwise     (wheel-speed form)
     τ_i = K_p (φ̇_i,c − φ̇_i) + K_i ∫ (φ̇_i,c − φ̇_i) dt        (anti-windup, kinematic_pi's loop)
@@ -113,10 +115,15 @@ def ekf_kanayama_step(b: EkfKanayama, obs: np.ndarray, st: dict[str, np.ndarray]
         st["x"][fresh], st["P"][fresh] = x0, p0
         st["prev"][fresh] = om[fresh]
     old = ~fresh
-    if np.any(old):  # predict with the wheel speeds averaged over the period (trapezoid)
-        avg = 0.5 * (st["prev"][old] + om[old])
-        st["x"][old], st["P"][old] = ekf_predict(
-            st["x"][old], st["P"][old], avg[:, 0], avg[:, 1], b.dt, b.noise
+    periods = b.periods if b.periods.shape == fresh.shape else np.ones(fresh.shape)
+    for k in np.unique(periods[old]):  # k = 1 unless measurements were held (base module)
+        # predict over the k periods since the last step with the wheel speeds averaged over
+        # them (trapezoid)
+        rows = old & (periods == k)
+        avg = 0.5 * (st["prev"][rows] + om[rows])
+        h = b.dt if k == 1.0 else b.dt * float(k)
+        st["x"][rows], st["P"][rows] = ekf_predict(
+            st["x"][rows], st["P"][rows], avg[:, 0], avg[:, 1], h, b.noise
         )
     st["x"], st["P"] = ekf_update(st["x"], st["P"], pose, b.noise)
     st["prev"] = om

@@ -190,7 +190,7 @@ def slip_frenet_law(
     tau_l: Any,
     w_c_prev: Any,
     dw_c_prev: Any,
-    dt: float,
+    dt: Any,
     g: SlipFrenetGains,
     p: Any,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -198,7 +198,8 @@ def slip_frenet_law(
     (``(n,)`` each; module docstring).
 
     ``w_c_prev, dw_c_prev`` are the previous ``ω_c`` (NaN where there is none: no feed-forward
-    then) and filtered rate.
+    then) and filtered rate; ``dt`` the time since they were computed (one control period, or
+    ``(n,)`` periods after held measurements, :mod:`baselines.base`).
     """
     l = p.lookahead
     v, w, w_bar = odometry_with_slip(om_r, om_l, tau_r, tau_l, p, g.epsilon)
@@ -258,7 +259,7 @@ class SlipFrenet(Baseline):
             col(obs, "torque_L"),
             st["w_c"],
             st["dw_c"],
-            self.dt,
+            self.dt if np.all(self.periods == 1.0) else self.dt * self.periods,
             self.gains,
             self.nominal,
         )
