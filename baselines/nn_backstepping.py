@@ -36,28 +36,29 @@ Law (per env; batched over envs with stacked matrix products)::
     Ŵ ← Π(Ŵ),  V̂ ← Π(V̂),   Π(A) = A min(1, Z_B/‖A‖_F)                 (projection, below)
 
 The weights are integrated by explicit Euler at the control period, after the torque of the step is
-computed from the current weights, then projected.
+computed from the current weights, then projected. ``Ŵ(0) = 0`` (no off-line learning); ``V̂(0)``
+is drawn ``N(0, σ_V²)`` from the baseline's ``seed`` (with ``V̂(0) = 0`` too, every hidden unit
+would stay identical forever: ``docs/controllers.md`` §3). Each env of a batch has its own weights;
+an episode start redraws that env's weights from the same seed (same start, same run).
 
-Weight bound (*chosen*; the discrete-time counterpart of the boundedness of Fierro & Lewis (1997),
-§4.3). In continuous time the e-modification terms ``−κ F ‖e_c‖ Ŵ``, ``−κ G ‖e_c‖ V̂`` keep the
-weights bounded (uniformly ultimately bounded, Fierro & Lewis's ref. 24). Explicit Euler loses that
-when the error is large: the decay alone multiplies the weights by ``1 − κ f ‖e_c‖ dt``, which
-over-corrects once ``κ f ‖e_c‖ dt > 2`` (``‖e_c‖ > 100`` at the §5.2 gains and dt = 0.02 s), and
-on a low-grip flexible plant the weights then grow geometrically to overflow (``‖V̂‖_F`` past
-1e86 within 20 s). So after each update each weight matrix is projected radially onto the ball
-``‖·‖_F ≤ Z_B`` (the standard parameter projection of adaptive control, e.g. P. Ioannou and J. Sun,
-*Robust Adaptive Control*, 1996): with ``F = f I``, ``G = g I`` it is the projection in the metric
-of the Lyapunov function's weight terms ``tr(W̃ᵀF⁻¹W̃)``, ``tr(ṼᵀG⁻¹Ṽ)``, so whenever the ideal
-weights lie in the ball (``Z_M ≤ Z_B``, enforced) it never moves the estimates away from them.
-``Z_B = 100``: about twice the largest block norm the paper experiments reach (``‖V̂‖_F`` 52 on
-``FierroLewis1997Parking-v0``, 50 on ``FierroLewis1997Vertical-v0``, 34 on
-``FierroLewis1997Line-v0``; ``tests/test_baselines_robust.py``), so it never binds there and
-their numbers are those of the unprojected law; it also caps the robustifying gain at
-``K_z (√2 Z_B + Z_M) ≈ 200``, inside the explicit-Euler limit below. ``weight_bound=math.inf``
-turns the projection off. ``Ŵ(0) = 0`` (no off-line learning); ``V̂(0)`` is drawn
-``N(0, σ_V²)`` from the baseline's ``seed`` (with ``V̂(0) = 0`` too, every hidden unit would stay
-identical forever: ``docs/controllers.md`` §3). Each env of a batch has its own weights; an episode
-start redraws that env's weights from the same seed (same start, same run).
+Weight bound ``Z_B`` (*chosen*; the discrete-time counterpart of the boundedness of Fierro & Lewis
+(1997), §4.3). In continuous time the e-modification terms ``−κ F ‖e_c‖ Ŵ``, ``−κ G ‖e_c‖ V̂`` keep
+the weights bounded (uniformly ultimately bounded, Fierro & Lewis's ref. 24). Explicit Euler at the
+control period loses that when the errors are large: each update is a gradient step of size
+``∝ dt g ‖x‖ ‖e_c‖``, and the decay alone over-corrects once ``κ f ‖e_c‖ dt > 2`` (``‖e_c‖ > 100``
+at the §5.2 gains and dt = 0.02 s). On a low-grip flexible plant the robot slides, ``ν̇_c`` (in
+``x``) and ``e_c`` reach tens, the steps overshoot and the weights grow geometrically to overflow
+(``‖V̂‖_F`` from 6 to 800 in 8 steps, past 1e86 within 20 s). So after each update each weight
+matrix is projected radially onto the ball ``‖·‖_F ≤ Z_B`` (the standard parameter projection of
+adaptive control, e.g. P. Ioannou and J. Sun, *Robust Adaptive Control*, 1996): with ``F = f I``,
+``G = g I`` it is the projection in the metric of the Lyapunov function's weight terms
+``tr(W̃ᵀF⁻¹W̃)``, ``tr(ṼᵀG⁻¹Ṽ)``, so whenever the ideal weights lie in the ball (``Z_M ≤ Z_B``,
+enforced) it never moves the estimates away from them. ``Z_B = 100``: about twice the largest
+block norm the paper experiments reach (``‖V̂‖_F`` 52 on ``FierroLewis1997Parking-v0``, 50 on
+``FierroLewis1997Vertical-v0``, 34 on ``FierroLewis1997Line-v0``;
+``tests/test_baselines_robust.py``), so it never binds there and their numbers are those of the
+unprojected law; it also caps the robustifying gain at ``K_z (√2 Z_B + Z_M) ≈ 200``, inside the
+explicit-Euler limit below. ``weight_bound=math.inf`` turns the projection off.
 
 Model knowledge: **none** except ``B̄`` (the nominal wheel radius ``r`` and half track ``b``,
 needed to turn the generalised force ``τ̄`` into wheel torques). Mass, inertia, centre-of-mass
