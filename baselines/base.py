@@ -71,6 +71,14 @@ __all__ = [
 ]
 
 _NO_ROWS = np.zeros(0, dtype=int)
+_HELD = (
+    "received a measurement with a non-finite entry or one beyond ±{limit:g}; holding the "
+    "row's last action and its internal state"
+)
+_DIVERGED = (
+    "produced a non-finite torque or internal state; commanding zero torque there and keeping "
+    "the row's internal state"
+)
 
 #: the attributes of an nh-envs env a baseline reads (their absence: not an nh-envs env)
 _NH_ENV_ATTRS = ("observation_mode", "observation_names", "config", "nominal_robot")
@@ -289,9 +297,7 @@ class Baseline:
             held = np.flatnonzero(~valid)
             self.held_steps[held] += 1
             self._since[held] += 1.0
-            self._warn(held, 0, "received a measurement with a non-finite entry or one beyond "
-                       f"±{self.measurement_limit:g}; holding the row's last action and its "
-                       "internal state")  # fmt: skip
+            self._warn(held, 0, _HELD.format(limit=self.measurement_limit))
             rows = np.flatnonzero(valid)
             action = self._held.copy()
             failed = _NO_ROWS
@@ -299,8 +305,7 @@ class Baseline:
                 action[rows], failed = self._run(obs[rows], rows)
         if failed.size:
             self.diverged[failed] = True
-            self._warn(failed, 1, "produced a non-finite torque or internal state; commanding "
-                       "zero torque there and keeping the row's internal state")  # fmt: skip
+            self._warn(failed, 1, _DIVERGED)
         self._held = action
         out = action.copy()
         return (out[0] if single else out), state
