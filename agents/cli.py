@@ -1,20 +1,26 @@
 """``nh-envs train``: the command line of :func:`agents.training.train`.
 
     nh-envs train --algo ppo|sac|td3 --env ID [--env-kwargs JSON] [--config YAML]
-                  [--timesteps N] [--seed S] [--out DIR] [--n-envs N] [--eval-freq N]
-                  [--eval-episodes N] [--residual BASELINE] [--residual-scale X]
-                  [--checkpoint-freq N] [--checkpoint-dir DIR] [--tensorboard] [--no-progress]
+                  [--timesteps N] [--seed S] [--out DIR] [--overwrite] [--n-envs N]
+                  [--eval-freq N] [--eval-episodes N] [--residual BASELINE]
+                  [--residual-scale X] [--checkpoint-freq N] [--checkpoint-dir DIR]
+                  [--tensorboard] [--no-progress]
 
 ``python -m agents.cli ...`` runs the same thing. The command line is recorded in the card.
+Before anything is built, the config is read and checked and ``--out`` is checked
+(:func:`agents.config.check_out_dir`: a non-empty directory needs ``--overwrite``, which
+replaces the run's own files only). A usage error ends in one ``error: ...`` line (exit 2);
+the other errors are raised, for ``nh-envs train`` to print as one line.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
-from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, NoReturn
 
 from .algorithms import ALGOS
 
@@ -24,10 +30,46 @@ if TYPE_CHECKING:
 __all__ = ["main_train", "build_parser", "parse_train_args"]
 
 
+class _Parser(argparse.ArgumentParser):
+    """A usage error ends in one ``error: ...`` line, after the usage (as in ``nh-envs``)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.print_usage(sys.stderr)
+        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
+
+
+def _int(lo: int) -> Callable[[str], int]:
+    """argparse type: an integer >= ``lo``."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {lo}, got {text!r}") from None
+        if v < lo:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {lo}, got {v}")
+        return v
+
+    return parse
+
+
+def _finite(text: str) -> float:
+    """argparse type: a finite number."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return v
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="nh-envs train",
         description="Train a stable-baselines3 agent (PPO, SAC, TD3) on an nh-envs task.",
+        epilog="A failure prints one 'error: ...' line; exit status 2 for invalid input, 1 if "
+        "the run could not finish, 130 if interrupted (nh-envs --help).",
     )
     p.add_argument("--algo", required=True, choices=list(ALGOS))
     p.add_argument("--env", default="nh_envs/Tracking-v0", help="a registered nh_envs id")
@@ -37,25 +79,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--config", default=None, help="YAML config (default: agents/configs/<algo>_<task>.yaml)"
     )
-    p.add_argument("--timesteps", type=int, default=None, help="env steps (default: the config's)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--timesteps", type=_int(1), default=None, help="env steps (default: the config's)"
+    )
+    p.add_argument("--seed", type=_int(0), default=0)
     p.add_argument(
         "--out", default=None, help="output directory (default: runs/<algo>_<task>_s<seed>)"
     )
     p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="train into a non-empty --out: replace the files a run writes there (model.zip, "
+        "card.json, ...), keep every other file (without it a non-empty --out is refused)",
+    )
+    p.add_argument(
         "--name", default=None, help="agent name in the card (default: the out dir name)"
     )
-    p.add_argument("--n-envs", type=int, default=None)
-    p.add_argument("--eval-freq", type=int, default=None, help="env steps between evaluations")
-    p.add_argument("--eval-episodes", type=int, default=None)
+    p.add_argument("--n-envs", type=_int(1), default=None)
+    p.add_argument("--eval-freq", type=_int(0), default=None, help="env steps between evaluations")
+    p.add_argument("--eval-episodes", type=_int(1), default=None)
     p.add_argument(
         "--residual",
         default=None,
         metavar="BASELINE",
         help="train a residual agent correcting this baseline",
     )
-    p.add_argument("--residual-scale", type=float, default=None)
-    p.add_argument("--checkpoint-freq", type=int, default=None, help="env steps (0: none)")
+    p.add_argument("--residual-scale", type=_finite, default=None)
+    p.add_argument("--checkpoint-freq", type=_int(0), default=None, help="env steps (0: none)")
     p.add_argument("--checkpoint-dir", default=None)
     p.add_argument("--tensorboard", action="store_true", help="log to <out>/tb")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -64,6 +114,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def parse_train_args(argv: Sequence[str]) -> TrainArgs:
     """``argv`` -> :class:`agents.config.TrainArgs` (errors exit through argparse)."""
+    return _parse(argv)[0]
+
+
+def _parse(argv: Sequence[str]) -> tuple[TrainArgs, argparse.Namespace]:
     from .config import TrainArgs, task_of
 
     p = build_parser()
@@ -76,8 +130,11 @@ def parse_train_args(argv: Sequence[str]) -> TrainArgs:
         p.error(f"--env-kwargs must be a JSON object, got {ns.env_kwargs!r}")
     out = ns.out
     if out is None:
-        out = f"runs/{ns.algo}_{task_of(ns.env)}_s{ns.seed}"
-    return TrainArgs(
+        try:
+            out = f"runs/{ns.algo}_{task_of(ns.env)}_s{ns.seed}"
+        except ValueError as exc:
+            p.error(f"argument --env: {exc}")
+    args = TrainArgs(
         algo=ns.algo,
         env=ns.env,
         env_kwargs=env_kwargs,
@@ -97,12 +154,18 @@ def parse_train_args(argv: Sequence[str]) -> TrainArgs:
         name=ns.name,
         argv=tuple(argv),
     )
+    return args, ns
 
 
 def main_train(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``nh-envs train``; returns the exit code."""
+    """Entry point of ``nh-envs train``; returns the exit code. The config and ``--out`` are
+    checked before torch is imported (module docstring)."""
+    from .config import check_out_dir, resolve_run, train_outputs
+
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = parse_train_args(argv)
+    args, ns = _parse(argv)
+    cfg, _, _ = resolve_run(args)  # a bad config fails now, not after the imports
+    check_out_dir(args.out, train_outputs(args, cfg), overwrite=ns.overwrite)
     from .training import train
 
     out = train(args)

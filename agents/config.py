@@ -2,7 +2,8 @@
 
 Configs (``agents/configs/<algo>_<task>.yaml``, the default for ``--algo`` on the env's task)
 hold the keys of :class:`AgentConfig`; :func:`load_config` reads one and :func:`resolve_run`
-lays the command line (:class:`TrainArgs`) over it. Every dataclass is frozen and checks its
+lays the command line (:class:`TrainArgs`) over it. :func:`check_out_dir` checks ``--out``
+before a run (:func:`train_outputs`: what the run writes there). Every dataclass is frozen and checks its
 fields with :mod:`nh_envs.validation` (a message names ``Class.field``); unknown YAML keys
 raise ``TypeError`` naming the file and the valid keys. pyyaml is imported when a file is read.
 
@@ -46,6 +47,8 @@ __all__ = [
     "default_config_path",
     "load_config",
     "resolve_run",
+    "train_outputs",
+    "check_out_dir",
     "jsonable",
 ]
 
@@ -277,6 +280,54 @@ def resolve_run(args: TrainArgs) -> tuple[AgentConfig, dict[str, Any], str]:
     cfg = dataclasses.replace(cfg, **over)
     env_kwargs = {**cfg.env_kwargs, **args.env_kwargs}  # the command line's over the config's
     return cfg, env_kwargs, task
+
+
+def train_outputs(args: TrainArgs, cfg: AgentConfig) -> list[str]:
+    """What a run of ``args`` and ``cfg`` writes into ``args.out`` (agents.training's module
+    docstring); a trailing ``/`` marks a directory."""
+    files = ["model.zip", "card.json", "learning_curve.png"]
+    if cfg.normalize.enabled:
+        files.append("vecnormalize.pkl")
+    if cfg.checkpoint_freq > 0 and args.checkpoint_dir is None:
+        files.append("checkpoints/")
+    if args.tensorboard:
+        files.append("tb/")
+    return files
+
+
+def check_out_dir(out: str, outputs: list[str], overwrite: bool = False) -> None:
+    """``--out`` before any work: a ``ValueError`` if it is a file, cannot be created or
+    written, or is a non-empty directory without ``overwrite`` (naming the ``outputs`` there,
+    else its entries). With ``overwrite`` a run replaces its own files and keeps the others."""
+    p = Path(out).absolute()
+    if os.path.lexists(p) and not p.is_dir():
+        raise ValueError(f"--out {out} is a file, not a directory; choose another --out")
+    if not p.is_dir():
+        ancestor = next(a for a in p.parents if os.path.lexists(a))
+        if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
+            raise ValueError(f"--out {out}: cannot create it ({ancestor} is not a writable folder)")
+        return
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise ValueError(f"--out {out}: the directory is not writable")
+    for name in outputs:
+        q = p / name.rstrip("/")
+        if os.path.lexists(q) and q.is_dir() != name.endswith("/"):
+            kind = "directory" if q.is_dir() else "file"
+            raise ValueError(f"--out {out}: {q} is in the way (a {kind})")
+    entries = sorted(os.listdir(p))
+    if not entries or overwrite:
+        return
+    mine = [n for n in outputs if os.path.lexists(p / n.rstrip("/"))]
+    if mine:
+        raise ValueError(
+            f"--out {out} already holds {', '.join(mine)} (files a training run writes); pass "
+            "--overwrite to replace them (other files are kept) or choose another --out"
+        )
+    shown = ", ".join(entries[:6]) + (f" and {len(entries) - 6} more" if len(entries) > 6 else "")
+    raise ValueError(
+        f"--out {out} is not empty (it holds {shown}); pass --overwrite to write into it "
+        "(its files are kept) or choose another --out"
+    )
 
 
 def jsonable(x: Any) -> Any:

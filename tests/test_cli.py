@@ -1,5 +1,6 @@
 """The nh-envs CLI: list, eval (table and JSON), bench on the smoke suite end to end, play to a
-GIF, the train delegation, and the error messages on bad input."""
+GIF and an MP4, the train delegation, --out and --overwrite, and the error messages on bad input
+(the table of bad invocations is tests/test_cli_errors.py)."""
 
 from __future__ import annotations
 
@@ -120,26 +121,34 @@ def test_clear_errors(capsys, argv, message):
 
 
 def test_bad_arguments_are_argparse_errors(capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["eval", "--policy", "backstepping", "--env", TRACK, "--episodes", "0"])
-    assert exc.value.code == 2
-    assert "integer >= 1" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["frobnicate"])
+    rc, _, err = _run(capsys, "eval", "--policy", "backstepping", "--env", TRACK, "--episodes", "0")
+    assert rc == 2
+    assert err.startswith("usage: nh-envs eval")
+    assert err.splitlines()[-1] == (
+        "error: argument --episodes: expected an integer >= 1, got 0 (see nh-envs eval --help)"
+    )
+    rc, _, err = _run(capsys, "frobnicate")
+    assert rc == 2 and err.splitlines()[-1].startswith("error: argument")
 
 
-@pytest.mark.parametrize("cmd", ["list", "eval", "bench", "play"])
+@pytest.mark.parametrize("cmd", [None, "list", "eval", "bench", "play"])
 def test_every_command_has_help(capsys, cmd):
-    with pytest.raises(SystemExit) as exc:
-        main([cmd, "--help"])
-    assert exc.value.code == 0
-    assert "usage: nh-envs" in capsys.readouterr().out
+    rc, out, _ = _run(capsys, *([cmd] if cmd else []), "--help")
+    assert rc == 0
+    assert "usage: nh-envs" in out
+    assert "exit status:" in out and "130  interrupted" in out  # the epilog
+
+
+def test_train_help_goes_to_the_trainer(capsys):
+    pytest.importorskip("stable_baselines3")
+    rc, out, _ = _run(capsys, "train", "--help")
+    assert rc == 0 and "usage: nh-envs train" in out and "--overwrite" in out
 
 
 def test_train_without_rl_extra_names_the_install(capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "torch", None)  # import torch -> ImportError
     rc, _, err = _run(capsys, "train", "--algo", "ppo")
-    assert rc == 2 and "pip install 'nh-envs[rl]'" in err
+    assert rc == 1 and "pip install 'nh-envs[rl]'" in err
 
 
 def test_play_writes_a_gif(tmp_path, capsys, monkeypatch):
@@ -164,6 +173,38 @@ def test_play_writes_a_gif(tmp_path, capsys, monkeypatch):
 
     with Image.open(out) as im:
         assert im.n_frames >= 5 and im.size == (600, 600)
+
+
+def test_play_writes_an_mp4(tmp_path, capsys, monkeypatch):
+    """`--video x.mp4` needs no system ffmpeg: imageio-ffmpeg (the render extra) ships one."""
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    monkeypatch.setenv("PATH", "")  # no ffmpeg on PATH: the wheel's own binary writes it
+    out = tmp_path / "sub" / "ep.mp4"
+    rc, stdout, err = _run(
+        capsys,
+        "play",
+        "--policy",
+        "backstepping",
+        "--env",
+        TRACK,
+        "--env-kwargs",
+        '{"duration": 1.0}',
+        "--video",
+        str(out),
+        "--fps",
+        "10",
+    )
+    assert rc == 0, err
+    assert "wrote" in stdout and "11 frames at 10 fps" in stdout
+    data = out.read_bytes()
+    assert len(data) > 1000 and data[4:8] == b"ftyp"  # an ISO media file: the ftyp box first
+    assert b"moov" in data and b"mdat" in data
+    # ffmpeg itself reads it back: 11 frames of 600 x 600
+    reader = imageio_ffmpeg.read_frames(str(out))
+    meta = next(reader)
+    assert tuple(meta["size"]) == (600, 600)
+    assert sum(1 for _ in reader) == 11
 
 
 def test_bench_smoke_end_to_end(tmp_path, capsys):
@@ -208,3 +249,52 @@ def test_bench_smoke_end_to_end(tmp_path, capsys):
     assert run["suite"] == "smoke" and run["seeds"] and run["versions"]["numpy"]
     assert "bench --suite smoke" in run["command"]
     assert "git_commit" in run and run["versions"]["gymnasium"]
+
+
+def test_bench_overwrite_replaces_its_own_files_only(tmp_path, capsys):
+    """A non-empty --out is refused before the run (naming the files in the way); with
+    --overwrite the bench replaces its files and keeps the others."""
+    out = tmp_path / "results"
+    (out / "plots").mkdir(parents=True)
+    (out / "leaderboard.csv").write_text("old")
+    (out / "notes.txt").write_text("mine")
+    (out / "plots" / "mine.png").write_bytes(b"mine")
+    argv = ["bench", "--suite", "smoke", "--scenarios", "smoke_circle", "--policies"]
+    argv += ["backstepping", "--out", str(out), "--no-plots", "--n-jobs", "1"]
+    rc, _, err = _run(capsys, *argv)
+    assert rc == 2 and "already holds leaderboard.csv" in err and "--overwrite" in err
+    assert (out / "leaderboard.csv").read_text() == "old" and not (out / "run.json").exists()
+    rc, _, err = _run(capsys, *argv, "--overwrite")
+    assert rc == 0, err
+    assert (out / "leaderboard.csv").read_text().startswith("scenario,group,policy")
+    assert (out / "run.json").is_file() and (out / "leaderboard.md").is_file()
+    assert (out / "notes.txt").read_text() == "mine"
+    assert (out / "plots" / "mine.png").read_bytes() == b"mine"
+
+
+def test_train_overwrite_replaces_its_own_files_only(tmp_path, capsys):
+    yaml = pytest.importorskip("yaml")
+    pytest.importorskip("stable_baselines3")
+    cfg = {
+        "algo": "ppo",
+        "timesteps": 64,
+        "n_envs": 1,
+        "env_kwargs": {"duration": 0.5},
+        "hyperparams": {"n_steps": 64, "batch_size": 64, "n_epochs": 1},
+        "eval": {"freq": 0, "episodes": 1},
+        "checkpoint_freq": 0,
+    }
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(cfg))
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "card.json").write_text("old")
+    (out / "notes.txt").write_text("mine")
+    argv = ["train", "--algo", "ppo", "--config", str(tmp_path / "c.yaml"), "--out", str(out)]
+    argv += ["--no-progress"]
+    rc, _, err = _run(capsys, *argv)
+    assert rc == 2 and "already holds card.json" in err
+    assert (out / "card.json").read_text() == "old" and not (out / "model.zip").exists()
+    rc, _, err = _run(capsys, *argv, "--overwrite")
+    assert rc == 0, err
+    assert json.loads((out / "card.json").read_text())["timesteps"] == 64
+    assert (out / "model.zip").is_file() and (out / "notes.txt").read_text() == "mine"

@@ -39,6 +39,7 @@ __all__ = [
     "write_markdown",
     "write_run_json",
     "write_results",
+    "result_files",
     "LEADERBOARD_METRICS",
     "sim_to_sim_pairs",
     "sim_to_sim_gap",
@@ -259,6 +260,13 @@ def run_bench(
 
 
 # -- writing ----------------------------------------------------------------------------------
+#: what :func:`write_results` writes into ``out``, and the plots folder in it
+CSV_NAME, MD_NAME, RUN_NAME, PLOTS_DIR = "leaderboard.csv", "leaderboard.md", "run.json", "plots"
+#: the plots of a scenario (``<name>_<kind>.png``) and the bar charts (``<metric>.png``)
+_PLOT_KINDS = ("trajectory", "error", "torque")
+_BAR_METRICS = ("rmse_pos", "rmse_pos_ss")
+
+
 def _fmt(x: float) -> str:
     if not math.isfinite(x):
         return "nan" if math.isnan(x) else ("inf" if x > 0 else "-inf")
@@ -400,13 +408,13 @@ def write_markdown(res: BenchResult, path: str, command: str, plots: Sequence[st
             lines.append(f"* `{e.scenario}` / `{e.policy}` ({what}): {_md_escape(e.reason)}")
     if plots:
         lines += ["", "## Plots", ""]
-        for metric in ("rmse_pos", "rmse_pos_ss"):
+        for metric in _BAR_METRICS:
             bars = [p for p in plots if os.path.basename(p) == f"{metric}.png"]
             lines += [f"![{metric} per scenario and policy]({p})" for p in bars]
         lines += ["", "| scenario | trajectories | error | torques |", "|---|---|---|---|"]
         for sc in res.scenarios:
             links = []
-            for kind in ("trajectory", "error", "torque"):
+            for kind in _PLOT_KINDS:
                 hit = [p for p in plots if os.path.basename(p) == f"{sc.name}_{kind}.png"]
                 links.append(f"[{kind}]({hit[0]})" if hit else "–")
             lines.append(f"| {sc.name} | " + " | ".join(links) + " |")
@@ -510,6 +518,17 @@ def write_run_json(
         fh.write("\n")
 
 
+def result_files(scenarios: Sequence[str], plots: bool = True) -> list[str]:
+    """The paths, relative to ``out``, that :func:`write_results` may write for a suite with
+    these scenario names (every plot a scenario can have): what ``nh-envs bench`` checks in
+    ``--out`` before the run."""
+    files = [CSV_NAME, MD_NAME, RUN_NAME]
+    if plots:
+        files += [f"{PLOTS_DIR}/{sc}_{kind}.png" for sc in scenarios for kind in _PLOT_KINDS]
+        files += [f"{PLOTS_DIR}/{metric}.png" for metric in _BAR_METRICS]
+    return files
+
+
 def write_results(
     res: BenchResult,
     out: str,
@@ -520,27 +539,29 @@ def write_results(
     plots: bool = True,
     progress: Callable[[int], Any] | None = None,
 ) -> dict[str, Any]:
-    """Write leaderboard.csv, leaderboard.md, run.json and (``plots``) the PNGs into ``out``.
+    """Write leaderboard.csv, run.json, (``plots``) the PNGs and leaderboard.md into ``out``.
 
-    ``command`` is the command line shown in the Markdown; ``argv`` goes to run.json.
+    ``command`` is the command line shown in the Markdown; ``argv`` goes to run.json. The CSV
+    and run.json come first, so they are there even if plotting fails. Only these files
+    (:func:`result_files`) are written: any other file in ``out`` is left alone.
 
     Returns the written paths: ``{"csv", "md", "run", "plots": [...]}``.
     """
     os.makedirs(out, exist_ok=True)
     paths: dict[str, Any] = {
-        "csv": os.path.join(out, "leaderboard.csv"),
-        "md": os.path.join(out, "leaderboard.md"),
-        "run": os.path.join(out, "run.json"),
+        "csv": os.path.join(out, CSV_NAME),
+        "md": os.path.join(out, MD_NAME),
+        "run": os.path.join(out, RUN_NAME),
         "plots": [],
     }
+    write_csv(res.entries, paths["csv"])
+    write_run_json(res, paths["run"], command, argv, n_jobs)
     if plots:
         from .plots import plot_bench
 
         paths["plots"] = plot_bench(
-            res, os.path.join(out, "plots"), n_jobs=n_jobs, progress=progress
+            res, os.path.join(out, PLOTS_DIR), n_jobs=n_jobs, progress=progress
         )
-    write_csv(res.entries, paths["csv"])
     rel = [os.path.relpath(p, out) for p in paths["plots"]]
     write_markdown(res, paths["md"], command, rel)
-    write_run_json(res, paths["run"], command, argv, n_jobs)
     return paths

@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import importlib.util
+import json
 import os
 import shlex
 import sys
 from collections.abc import Sequence
 from typing import Any
 
-from .arguments import add_n_jobs
-from .common import CLIError, progress_bar
+from .arguments import add_n_jobs, add_overwrite
+from .common import CLIError, load_policies, progress_bar
+from .errors import EXIT_FAILURE, one_line
+from .outdir import check_out_dir
 
 HELP = "run a suite and write the leaderboard"
 DESCRIPTION = (
@@ -28,6 +32,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "comma-separated list of names/paths",
     )
     p.add_argument("--out", default="results", help="output folder (default results/)")
+    add_overwrite(p)
     add_n_jobs(p, default=max(1, os.cpu_count() or 1), help="processes (default: every core)")
     p.add_argument("--scenarios", default=None, help="comma-separated subset of the suite")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
@@ -57,13 +62,38 @@ def select_policies(text: str) -> tuple[list[Any], list[str]]:
     return specs, notes
 
 
-def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
-    from ..leaderboard import run_bench, write_results
-    from ..suites import get_suite, validate_suite
+def load_suite(suite: str) -> list[Any]:
+    """``--suite``: a name or a file; a file that does not parse names the file."""
+    from ..suites import get_suite
 
-    scenarios = get_suite(args.suite)
+    try:
+        return get_suite(suite)
+    except json.JSONDecodeError as exc:
+        raise CLIError(f"--suite {suite}: invalid JSON ({exc})") from None
+    except Exception as exc:
+        if type(exc).__module__.split(".")[0] != "yaml":  # yaml.YAMLError (pyyaml is optional)
+            raise
+        raise CLIError(f"--suite {suite}: invalid YAML ({one_line(str(exc))})") from None
+
+
+def check_plots(plots: bool) -> None:
+    """The plots need matplotlib: fail before the run, not after it."""
+    if plots and importlib.util.find_spec("matplotlib") is None:
+        raise CLIError(
+            "the plots need matplotlib: pip install 'nh-envs[plots]' (or pass --no-plots)",
+            status=EXIT_FAILURE,
+        )
+
+
+def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
+    from ..leaderboard import result_files, run_bench, write_results
+    from ..suites import validate_suite
+
+    scenarios = load_suite(args.suite)
     if args.scenarios:
         want = [s.strip() for s in args.scenarios.split(",") if s.strip()]
+        if not want:
+            raise CLIError(f"--scenarios {args.scenarios!r} names no scenario")
         names = {s.name for s in scenarios}
         unknown = [w for w in want if w not in names]
         if unknown:
@@ -72,8 +102,13 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
                 f"{args.suite!r}; choose from {sorted(names)}"
             )
         scenarios = [s for s in scenarios if s.name in want]
-    specs, notes = select_policies(args.policies)
+    specs, notes = load_policies(
+        "--policies", args.policies, lambda: select_policies(args.policies)
+    )
     validate_suite(scenarios, check_envs=True)  # a bad kwarg fails now, naming the scenario
+    check_plots(not args.no_plots)
+    files = result_files([sc.name for sc in scenarios], plots=not args.no_plots)
+    check_out_dir(args.out, files, overwrite=args.overwrite)  # before the run, not after it
     for n in notes:
         print(f"note: {n}", file=sys.stderr)
     n_jobs = args.n_jobs

@@ -8,8 +8,9 @@ import math
 from collections.abc import Sequence
 
 from ...evaluation.metrics import METRICS
+from ...validation import choice
 from .arguments import add_json, add_n_jobs, add_policy_env, add_seed, positive_int
-from .common import check_env_id, parse_env_kwargs, progress_bar
+from .common import check_display, check_env_id, load_policies, parse_env_kwargs, progress_bar
 from .table import fmt, table
 
 HELP = "evaluate one policy on one env"
@@ -30,7 +31,11 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
 
     check_env_id(args.env)
     kw = parse_env_kwargs(args.env_kwargs)
-    spec = resolve_policy(args.policy)
+    if kw.get("render_mode") is not None:
+        choice("--env-kwargs render_mode", kw["render_mode"], ("human", "rgb_array"))
+        if kw["render_mode"] == "human":
+            check_display('--env-kwargs {"render_mode": "human"}')
+    spec = load_policies("--policy", args.policy, lambda: resolve_policy(args.policy))
     bar = progress_bar(args.episodes, f"eval {spec.name}", "ep") if not args.json else None
     try:
         res = evaluate(
