@@ -17,12 +17,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, NoReturn
 
+from nh_envs.validation import integer, real
+
 from .algorithms import ALGOS
+from .residual import MAX_SCALE
 
 if TYPE_CHECKING:
     from .config import TrainArgs
@@ -43,25 +45,22 @@ def _int(lo: int) -> Callable[[str], int]:
 
     def parse(text: str) -> int:
         try:
-            v = int(text)
-        except ValueError:
+            return integer("value", int(text), lo=lo)
+        except ValueError:  # not an integer, or below lo
             raise argparse.ArgumentTypeError(f"expected an integer >= {lo}, got {text!r}") from None
-        if v < lo:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {lo}, got {v}")
-        return v
 
     return parse
 
 
-def _finite(text: str) -> float:
-    """argparse type: a finite number."""
+def _scale(text: str) -> float:
+    """argparse type of ``--residual-scale``: a number in [0, MAX_SCALE]."""
     try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
-    return v
+        return real("value", float(text), lo=0.0, hi=MAX_SCALE)
+    except ValueError:  # not a number, not finite or out of range
+        raise argparse.ArgumentTypeError(
+            f"expected a number in [0, {MAX_SCALE:g}] (a fraction of the torque limit), "
+            f"got {text!r}"
+        ) from None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -104,7 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="BASELINE",
         help="train a residual agent correcting this baseline",
     )
-    p.add_argument("--residual-scale", type=_finite, default=None)
+    p.add_argument("--residual-scale", type=_scale, default=None)
     p.add_argument("--checkpoint-freq", type=_int(0), default=None, help="env steps (0: none)")
     p.add_argument("--checkpoint-dir", default=None)
     p.add_argument("--tensorboard", action="store_true", help="log to <out>/tb")

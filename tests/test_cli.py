@@ -151,23 +151,17 @@ def test_train_without_rl_extra_names_the_install(capsys, monkeypatch):
     assert rc == 1 and "pip install 'nh-envs[rl]'" in err
 
 
+def _play_video(capsys, path):
+    """One second of backstepping on the tracking task, to ``path`` at 10 fps."""
+    kw = '{"duration": 1.0}'
+    argv = ["play", "--policy", "backstepping", "--env", TRACK, "--env-kwargs", kw]
+    return _run(capsys, *argv, "--video", str(path), "--fps", "10")
+
+
 def test_play_writes_a_gif(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
     out = tmp_path / "ep.gif"
-    rc, stdout, err = _run(
-        capsys,
-        "play",
-        "--policy",
-        "backstepping",
-        "--env",
-        TRACK,
-        "--env-kwargs",
-        '{"duration": 1.0}',
-        "--video",
-        str(out),
-        "--fps",
-        "10",
-    )
+    rc, stdout, err = _play_video(capsys, out)
     assert rc == 0, err
     from PIL import Image
 
@@ -181,20 +175,7 @@ def test_play_writes_an_mp4(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
     monkeypatch.setenv("PATH", "")  # no ffmpeg on PATH: the wheel's own binary writes it
     out = tmp_path / "sub" / "ep.mp4"
-    rc, stdout, err = _run(
-        capsys,
-        "play",
-        "--policy",
-        "backstepping",
-        "--env",
-        TRACK,
-        "--env-kwargs",
-        '{"duration": 1.0}',
-        "--video",
-        str(out),
-        "--fps",
-        "10",
-    )
+    rc, stdout, err = _play_video(capsys, out)
     assert rc == 0, err
     assert "wrote" in stdout and "11 frames at 10 fps" in stdout
     data = out.read_bytes()

@@ -129,6 +129,13 @@ def _needs_rl(tmp: Path, mp: pytest.MonkeyPatch) -> None:
     pytest.importorskip("stable_baselines3")
 
 
+def _train(name: str, args: tuple[str, ...], message: str, *setups: Setup) -> Case:
+    """``nh-envs train --algo ppo ARGS`` (``--out`` in the test's folder unless ARGS give one)."""
+    out = () if "--out" in args else ("--out", "@/o")
+    argv = ("train", "--algo", "ppo", *args, *out)
+    return Case(f"train-{name}", argv, 2, message, _both(_needs_rl, *setups))
+
+
 _BAD_YAML = "scenarios:\n  - name: a\n    env_id: [\n"
 _SUITE_BAD_KWARG = (
     "scenarios:\n  - name: a\n    env_id: nh_envs/Tracking-v0\n    env_kwargs: {dt: -1}\n"
@@ -317,116 +324,66 @@ CASES = [
         2,
         "cannot run",
     ),
-    # -- train ------------------------------------------------------------------------------
+    # -- train (needs the rl extra but the last) --------------------------------------------
     Case("train-no-algo", ("train",), 2, "--algo", _needs_rl),
     Case("train-unknown-algo", ("train", "--algo", "a2c"), 2, "invalid choice", _needs_rl),
-    Case("train-negative-seed", ("train", "--algo", "ppo", "--seed", "-1"), 2, "--seed", _needs_rl),
-    Case("train-zero-steps", ("train", "--algo", "ppo", "--timesteps", "0"), 2, "1", _needs_rl),
-    Case("train-text-steps", ("train", "--algo", "ppo", "--timesteps", "ten"), 2, "ten", _needs_rl),
-    Case("train-zero-envs", ("train", "--algo", "ppo", "--n-envs", "0"), 2, "n-envs", _needs_rl),
-    Case("train-unknown-env", ("train", "--algo", "ppo", "--env", "x/No-v0"), 2, "env", _needs_rl),
-    Case("train-bad-json", ("train", "--algo", "ppo", "--env-kwargs", "{x"), 2, "JSON", _needs_rl),
-    Case(
-        "train-json-list", ("train", "--algo", "ppo", "--env-kwargs", "[1]"), 2, "JSON", _needs_rl
-    ),
-    Case(
-        "train-missing-config",
-        ("train", "--algo", "ppo", "--config", "@/c.yaml", "--out", "@/o"),
-        2,
-        "no such file",
-        _needs_rl,
-    ),
-    Case(
-        "train-malformed-config",
-        ("train", "--algo", "ppo", "--config", "@/c.yaml", "--out", "@/o"),
-        2,
-        "invalid YAML",
-        _both(_needs_rl, _file("c.yaml", "algo: [\n")),
-    ),
-    Case(
-        "train-config-unknown-key",
-        ("train", "--algo", "ppo", "--config", "@/c.yaml", "--out", "@/o"),
-        2,
+    _train("negative-seed", ("--seed", "-1"), "--seed"),
+    _train("zero-steps", ("--timesteps", "0"), "--timesteps: expected an integer >= 1"),
+    _train("text-steps", ("--timesteps", "ten"), "'ten'"),
+    _train("zero-envs", ("--n-envs", "0"), "--n-envs"),
+    _train("unknown-env", ("--env", "x/No-v0"), "unknown env id"),
+    _train("bad-json", ("--env-kwargs", "{x"), "not valid JSON"),
+    _train("json-list", ("--env-kwargs", "[1]"), "must be a JSON object"),
+    _train("missing-config", ("--config", "@/c.yaml"), "no such file"),
+    _train("malformed-config", ("--config", "@/c.yaml"), "invalid YAML", _file("c.yaml", "a: [\n")),
+    _train(
+        "config-unknown-key",
+        ("--config", "@/c.yaml"),
         "bogus",
-        _both(_needs_rl, _file("c.yaml", "algo: ppo\nbogus: 1\n")),
+        _file("c.yaml", "algo: ppo\nbogus: 1\n"),
     ),
-    Case(
-        "train-config-of-another-algo",
-        ("train", "--algo", "ppo", "--config", "@/c.yaml", "--out", "@/o"),
-        2,
+    _train(
+        "config-of-another-algo",
+        ("--config", "@/c.yaml"),
         "is for algo 'sac'",
-        _both(_needs_rl, _file("c.yaml", "algo: sac\n")),
+        _file("c.yaml", "algo: sac\n"),
     ),
-    Case(
-        "train-config-bad-normalize",
-        ("train", "--algo", "ppo", "--config", "@/c.yaml", "--out", "@/o"),
-        2,
+    _train(
+        "config-bad-normalize",
+        ("--config", "@/c.yaml"),
         "normalize",
-        _both(_needs_rl, _file("c.yaml", "algo: ppo\nnormalize: yes\n")),
+        _file("c.yaml", "algo: ppo\nnormalize: yes\n"),
     ),
-    Case(
-        "train-out-is-file",
-        ("train", "--algo", "ppo", "--out", "@/f"),
-        2,
-        "is a file",
-        _both(_needs_rl, _file("f")),
-    ),
-    Case(
-        "train-out-is-file-overwrite",
-        ("train", "--algo", "ppo", "--out", "@/f", "--overwrite"),
-        2,
-        "is a file",
-        _both(_needs_rl, _file("f")),
-    ),
-    Case(
-        "train-out-holds-a-model",
-        ("train", "--algo", "ppo", "--out", "@/o"),
-        2,
+    _train("out-is-file", ("--out", "@/f"), "is a file", _file("f")),
+    _train("out-is-file-overwrite", ("--out", "@/f", "--overwrite"), "is a file", _file("f")),
+    _train(
+        "out-holds-a-model",
+        ("--out", "@/o"),
         "already holds model.zip, card.json",
-        _both(_needs_rl, _file("o/model.zip"), _file("o/card.json"), _file("o/notes.txt")),
+        _file("o/model.zip"),
+        _file("o/card.json"),
+        _file("o/notes.txt"),
     ),
-    Case(
-        "train-out-holds-other-files",
-        ("train", "--algo", "ppo", "--out", "@/o"),
-        2,
+    _train(
+        "out-holds-other-files",
+        ("--out", "@/o"),
         "not empty (it holds notes.txt)",
-        _both(_needs_rl, _file("o/notes.txt")),
+        _file("o/notes.txt"),
     ),
-    Case(
-        "train-overwrite-dir-in-the-way",
-        ("train", "--algo", "ppo", "--out", "@/o", "--overwrite"),
-        2,
+    _train(
+        "overwrite-dir-in-the-way",
+        ("--out", "@/o", "--overwrite"),
         "in the way",
-        _both(_needs_rl, _dir("o/card.json")),
+        _dir("o/card.json"),
     ),
-    Case(
-        "train-out-under-a-file",
-        ("train", "--algo", "ppo", "--out", "@/f/o"),
-        2,
-        "cannot create",
-        _both(_needs_rl, _file("f")),
+    _train("out-under-a-file", ("--out", "@/f/o"), "cannot create", _file("f")),
+    _train("scale-without-residual", ("--residual-scale", "0.5"), "needs --residual"),
+    _train(
+        "scale-too-large",
+        ("--residual", "backstepping", "--residual-scale", "99"),
+        "--residual-scale: expected a number in [0, 2]",
     ),
-    Case(
-        "train-scale-without-residual",
-        ("train", "--algo", "ppo", "--residual-scale", "0.5", "--out", "@/o"),
-        2,
-        "--residual-scale needs --residual",
-        _needs_rl,
-    ),
-    Case(
-        "train-scale-too-large",
-        ("train", "--algo", "ppo", "--residual", "backstepping", "--residual-scale", "99"),
-        2,
-        "residual_scale",
-        _needs_rl,
-    ),
-    Case(
-        "train-scale-nan",
-        ("train", "--algo", "ppo", "--residual-scale", "nan"),
-        2,
-        "finite",
-        _needs_rl,
-    ),
+    _train("scale-nan", ("--residual-scale", "nan"), "'nan'"),
     Case(
         "train-without-rl-extra",
         ("train", "--algo", "ppo"),

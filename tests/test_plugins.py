@@ -198,6 +198,7 @@ def test_a_third_party_group_runs_in_bench(third_party, tmp_path, capsys):
         "--n-jobs",
         "1",
         "--no-plots",
+        "--overwrite",  # the first run's results are there
         "--scenarios",
         "short",
     )
