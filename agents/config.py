@@ -2,10 +2,11 @@
 
 Configs (``agents/configs/<algo>_<task>.yaml``, the default for ``--algo`` on the env's task)
 hold the keys of :class:`AgentConfig`; :func:`load_config` reads one and :func:`resolve_run`
-lays the command line (:class:`TrainArgs`) over it. :func:`check_out_dir` checks ``--out``
-before a run (:func:`train_outputs`: what the run writes there). Every dataclass is frozen and checks its
-fields with :mod:`nh_envs.validation` (a message names ``Class.field``); unknown YAML keys
-raise ``TypeError`` naming the file and the valid keys. pyyaml is imported when a file is read.
+lays the command line (:class:`TrainArgs`) over it; :func:`check_out_dir` checks ``--out``
+before a run (:func:`train_outputs`: what the run writes there). Every dataclass is frozen and
+checks its fields with :mod:`nh_envs.validation` (a message names ``Class.field``); unknown
+YAML keys raise ``TypeError`` naming the file and the valid keys. pyyaml is imported when a
+file is read.
 
 Seeds: training env ``i`` is seeded ``seed + i``; evaluation episodes use ``eval.seed + k``
 (default :data:`EVAL_SEED` + k), never a training seed.
