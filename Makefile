@@ -23,7 +23,7 @@ test-slow: $(STAMP)
 	SDL_VIDEODRIVER=dummy $(VPY) -m pytest -q -m slow tests
 
 bench: $(STAMP)
-	$(VENV)/bin/nh-envs bench --suite default --policies all --out results/
+	$(VENV)/bin/nh-envs bench --suite default --policies all --out results/ --overwrite
 
 # ruff (lint + format check), mypy and the import contracts of pyproject.toml; any failure stops
 lint: $(STAMP)

@@ -255,8 +255,7 @@ def test_the_legacy_format_loads_with_trust_pickle_and_exports(tmp_path, capsys)
 
 
 def _help(argv: list[str], capsys) -> str:
-    with pytest.raises(SystemExit):
-        main(argv)
+    assert main(argv) == 0
     return " ".join(capsys.readouterr().out.split())
 
 
