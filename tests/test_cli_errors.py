@@ -359,8 +359,8 @@ CASES = [
     _train(
         "out-holds-a-model",
         ("--out", "@/o"),
-        "already holds model.zip, card.json",
-        _file("o/model.zip"),
+        "already holds model.safetensors, card.json",
+        _file("o/model.safetensors"),
         _file("o/card.json"),
         _file("o/notes.txt"),
     ),
