@@ -10,6 +10,8 @@ trained or loaded.
   ``observation_mode = "task"``, ``tasks``, ``wrap_env`` for residual agents)
 * ``agents.shipped()`` -> ``{name: directory}`` of the agents under ``agents/pretrained/``
 * ``agents.ResidualWrapper(env, baseline="backstepping", scale=0.3)`` (:mod:`agents.residual`)
+* ``agents.NativeVecEnv(env_id, n_envs, seed=None, **env_kwargs)``: nh-envs' batched vector env
+  as an SB3 ``VecEnv`` (:mod:`agents.vec_env`)
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ __all__ = [
     "train",
     "TrainArgs",
     "ResidualWrapper",
+    "NativeVecEnv",
     "AgentPolicy",
     "AgentLoadError",
 ]
@@ -58,6 +61,10 @@ def __getattr__(name: str) -> Any:  # lazy: gymnasium wrappers and the trainer o
         from .residual import ResidualWrapper
 
         return ResidualWrapper
+    if name == "NativeVecEnv":
+        from .vec_env import NativeVecEnv
+
+        return NativeVecEnv
     if name == "TrainArgs":
         from .config import TrainArgs
 

@@ -3,7 +3,8 @@
     nh-envs train --algo ppo|sac|td3 --env ID [--env-kwargs JSON] [--config YAML]
                   [--timesteps N] [--seed S] [--out DIR] [--n-envs N] [--eval-freq N]
                   [--eval-episodes N] [--residual BASELINE] [--residual-scale X]
-                  [--checkpoint-freq N] [--checkpoint-dir DIR] [--tensorboard] [--no-progress]
+                  [--checkpoint-freq N] [--checkpoint-dir DIR] [--tensorboard [DIR]]
+                  [--no-progress]
 
 ``python -m agents.cli ...`` runs the same thing. The command line is recorded in the card.
 """
@@ -57,7 +58,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--residual-scale", type=float, default=None)
     p.add_argument("--checkpoint-freq", type=int, default=None, help="env steps (0: none)")
     p.add_argument("--checkpoint-dir", default=None)
-    p.add_argument("--tensorboard", action="store_true", help="log to <out>/tb")
+    p.add_argument(
+        "--tensorboard",
+        nargs="?",
+        const=True,
+        default=False,
+        metavar="DIR",
+        help="log to TensorBoard in DIR (default: <out>/tb); needs the tensorboard package",
+    )
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     return p
 

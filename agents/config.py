@@ -8,6 +8,12 @@ raise ``TypeError`` naming the file and the valid keys. pyyaml is imported when 
 
 Seeds: training env ``i`` is seeded ``seed + i``; evaluation episodes use ``eval.seed + k``
 (default :data:`EVAL_SEED` + k), never a training seed.
+
+``vec_env`` picks what the training envs run in (:func:`agents.envs.make_training_venv`):
+``native`` (:class:`agents.vec_env.NativeVecEnv`, nh-envs' batched vector env) or ``dummy``
+(SB3's ``DummyVecEnv`` of single envs); left out, :func:`resolve_run` sets
+:func:`default_vec_env` (native for the rigid and flexible plants, faster: see
+``benchmarks/bench_training.py``; dummy for the pymunk plant and residual agents).
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ import numpy as np
 from nh_envs.validation import (
     InvalidTypeError,
     boolean,
+    choice,
     integer,
     known_keys,
     positive,
@@ -47,6 +54,8 @@ __all__ = [
     "load_config",
     "resolve_run",
     "jsonable",
+    "VEC_ENVS",
+    "default_vec_env",
 ]
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
@@ -54,6 +63,8 @@ EVAL_SEED = 1_000_000  # evaluation episodes are seeded from here: never a train
 #: the lowest evaluation seed: training envs are seeded ``seed + i`` from the command line's
 #: ``--seed`` (small numbers), so evaluation seeds stay apart from them
 MIN_EVAL_SEED = 10_000
+#: what the training envs run in: nh-envs' native vector env or SB3's DummyVecEnv
+VEC_ENVS = ("native", "dummy")
 
 
 @dataclass(frozen=True, slots=True)
@@ -119,7 +130,8 @@ class AgentConfig:
 
     algo: str = "ppo"  # one of agents.algorithms.ALGOS
     timesteps: int = 500_000  # env steps of training (all envs together)
-    n_envs: int = 8  # in-process training envs (DummyVecEnv)
+    n_envs: int = 8  # in-process training envs
+    vec_env: str | None = None  # "native" | "dummy" (VEC_ENVS); None: default_vec_env
     env_kwargs: dict[str, Any] = field(default_factory=dict)  # gym.make kwargs of the envs
     hyperparams: dict[str, Any] = field(default_factory=dict)  # the SB3 algorithm's kwargs
     normalize: NormalizeConfig = field(default_factory=NormalizeConfig)
@@ -136,6 +148,13 @@ class AgentConfig:
         check_algo("AgentConfig.algo", self.algo)
         integer("AgentConfig.timesteps", self.timesteps, lo=1)
         integer("AgentConfig.n_envs", self.n_envs, lo=1)
+        if self.vec_env is not None:
+            choice("AgentConfig.vec_env", self.vec_env, VEC_ENVS)
+            if self.vec_env == "native" and self.residual is not None:
+                raise ValueError(
+                    "AgentConfig.vec_env 'native' cannot run a residual agent (the residual "
+                    "wrapper runs a baseline per env): use vec_env: dummy"
+                )
         integer("AgentConfig.checkpoint_freq", self.checkpoint_freq, lo=0)
         if self.reward_shaping is not None:
             shaping = known_keys("AgentConfig.reward_shaping", self.reward_shaping, ["distance"])
@@ -187,7 +206,7 @@ class TrainArgs:
     residual_scale: float | None = None  # the correction's bound [fraction of τ_max]
     checkpoint_freq: int | None = None  # env steps between checkpoints (0: none)
     checkpoint_dir: str | None = None  # default: <out>/checkpoints
-    tensorboard: bool = False  # log to <out>/tb
+    tensorboard: bool | str = False  # log to TensorBoard: True: <out>/tb; a str: that directory
     progress_bar: bool = True  # SB3's progress bar
     name: str | None = None  # the agent's name (default: the out directory's name)
     argv: tuple[str, ...] | None = None  # the command line, for the card (None: sys.argv)
@@ -208,7 +227,8 @@ class TrainArgs:
                 integer(f"TrainArgs.{f}", getattr(self, f), lo=0)
         if self.residual_scale is not None:
             real("TrainArgs.residual_scale", self.residual_scale, lo=0.0, hi=MAX_SCALE)
-        boolean("TrainArgs.tensorboard", self.tensorboard)
+        if not (isinstance(self.tensorboard, str) and self.tensorboard):
+            boolean("TrainArgs.tensorboard (a bool or a directory)", self.tensorboard)
         boolean("TrainArgs.progress_bar", self.progress_bar)
 
 
@@ -274,9 +294,28 @@ def resolve_run(args: TrainArgs) -> tuple[AgentConfig, dict[str, Any], str]:
         if cur is None:
             raise ValueError("--residual-scale needs --residual BASELINE (or a residual config)")
         over["residual"] = dataclasses.replace(cur, scale=float(args.residual_scale))
-    cfg = dataclasses.replace(cfg, **over)
     env_kwargs = {**cfg.env_kwargs, **args.env_kwargs}  # the command line's over the config's
+    if cfg.vec_env is None:
+        residual = over.get("residual", cfg.residual) is not None
+        over["vec_env"] = default_vec_env(args.env, env_kwargs, residual)
+    cfg = dataclasses.replace(cfg, **over)
     return cfg, env_kwargs, task
+
+
+def default_vec_env(env_id: str, env_kwargs: Mapping[str, Any], residual: bool) -> str:
+    """``"native"`` for the rigid and flexible plants (the faster, ``benchmarks/
+    bench_training.py``), ``"dummy"`` for the pymunk plant (stepped one robot at a time either
+    way) and for residual agents (the residual wrapper runs a baseline per env)."""
+    import nh_envs
+
+    plants = {str(env_kwargs.get("plant", nh_envs.ENV_IDS[env_id].get("plant", "rigid")))}
+    randomize = env_kwargs.get("randomize") or {}
+    if isinstance(randomize, Mapping) and randomize.get("plant") is not None:
+        drawn = randomize["plant"]
+        plants |= {drawn} if isinstance(drawn, str) else {str(p) for p in drawn}
+    if residual or not plants <= {"rigid", "flexible"}:
+        return "dummy"
+    return "native"
 
 
 def jsonable(x: Any) -> Any:

@@ -1,9 +1,13 @@
 """The training envs: ``gym.make`` of the id, the residual wrapper, reward shaping, lean infos.
 
-:func:`make_training_venv` builds what an agent trains on: ``n_envs`` in-process envs
-(SB3's ``DummyVecEnv``; env ``i`` gets the ``i``-th seed SB3 hands out, ``seed + i``), each
+:func:`make_training_venv` builds what an agent trains on: ``n_envs`` in-process envs, env
+``i`` seeded with the ``i``-th seed SB3 hands out (``seed + i``), in one of (``cfg.vec_env``)
 
-    gym.make(env_id, **env_kwargs) -> [ResidualWrapper] -> [DistanceShaping] -> LeanInfo -> Monitor
+* ``dummy``: SB3's ``DummyVecEnv`` of single envs, each
+  ``gym.make(env_id, **env_kwargs) -> [ResidualWrapper] -> [DistanceShaping] -> LeanInfo -> Monitor``;
+* ``native``: :class:`agents.vec_env.NativeVecEnv`, nh-envs' batched vector env with the same
+  SB3 semantics, the lean infos and the Monitor's statistics built in and ``DistanceShaping``
+  applied batched (the residual wrapper runs per env: residual agents train in ``dummy``);
 
 and ``VecNormalize`` over them when the config asks for it. The wrappers are used in training
 only: the evaluation (:mod:`agents.evaluation`) runs the env's own reward and infos.
@@ -102,15 +106,26 @@ def make_env_fn(
 def make_training_venv(
     env_id: str, env_kwargs: Mapping[str, Any], cfg: AgentConfig, gamma: float
 ) -> Any:
-    """``cfg.n_envs`` training envs in a ``DummyVecEnv``, under ``VecNormalize`` if enabled."""
+    """``cfg.n_envs`` training envs in ``cfg.vec_env`` (``None``: ``dummy``), under
+    ``VecNormalize`` if enabled."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    venv: Any = DummyVecEnv(
-        [
-            make_env_fn(env_id, env_kwargs, cfg.residual, cfg.reward_shaping, gamma)
-            for _ in range(cfg.n_envs)
-        ]
-    )
+    venv: Any
+    if cfg.vec_env == "native":
+        from .vec_env import NativeVecEnv
+
+        if cfg.residual is not None:  # AgentConfig refuses it; a guard for hand-built configs
+            raise ValueError("vec_env 'native' cannot run a residual agent: use vec_env: dummy")
+        rs = cfg.reward_shaping
+        shaping = (float(rs["distance"]), gamma) if rs else None
+        venv = NativeVecEnv(env_id, cfg.n_envs, shaping=shaping, **dict(env_kwargs))
+    else:
+        venv = DummyVecEnv(
+            [
+                make_env_fn(env_id, env_kwargs, cfg.residual, cfg.reward_shaping, gamma)
+                for _ in range(cfg.n_envs)
+            ]
+        )
     nz = cfg.normalize
     if nz.enabled:
         venv = VecNormalize(
@@ -126,22 +141,22 @@ def make_training_venv(
 
 def training_randomize(venv: Any) -> Any:
     """The randomization ranges of the training envs (``None`` if the env has none)."""
-    base = venv.venv if hasattr(venv, "venv") else venv
     try:
-        return base.envs[0].unwrapped.randomize
+        return venv.get_attr("randomize", indices=[0])[0]
     except AttributeError:
         return None
 
 
 def monitor_rows(venv: Any) -> list[tuple[int, float]]:
     """(cumulative env steps at the episode's end, return) of every finished training episode,
-    in the order they ended (the ``Monitor`` of each training env)."""
-    base = venv.venv if hasattr(venv, "venv") else venv
+    in the order they ended (the ``Monitor`` statistics of each training env)."""
     eps: list[tuple[float, int, float]] = []
-    for env in base.envs:
-        for r, ln, t in zip(
-            env.get_episode_rewards(), env.get_episode_lengths(), env.get_episode_times()
-        ):
+    for rews, lens, times in zip(
+        venv.env_method("get_episode_rewards"),
+        venv.env_method("get_episode_lengths"),
+        venv.env_method("get_episode_times"),
+    ):
+        for r, ln, t in zip(rews, lens, times):
             eps.append((t, int(ln), float(r)))
     eps.sort()
     rows, total = [], 0

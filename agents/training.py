@@ -88,8 +88,9 @@ def train(args: TrainArgs) -> Path:
 
 
 def _tensorboard_dir(args: TrainArgs, out: Path) -> str | None:
-    """``<out>/tb`` if the run logs to TensorBoard (which must then be installed)."""
-    if not args.tensorboard:
+    """The TensorBoard directory (``--tensorboard DIR``, or ``<out>/tb``) if the run logs
+    there (the tensorboard package must then be installed)."""
+    if args.tensorboard is False:
         return None
     try:
         import tensorboard  # noqa: F401
@@ -97,7 +98,7 @@ def _tensorboard_dir(args: TrainArgs, out: Path) -> str | None:
         raise ImportError(
             "--tensorboard needs the tensorboard package: pip install tensorboard"
         ) from None
-    return str(out / "tb")
+    return str(out / "tb") if args.tensorboard is True else str(args.tensorboard)
 
 
 def _save(model: Any, venv: Any, cfg: AgentConfig, out: Path) -> None:
