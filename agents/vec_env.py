@@ -144,7 +144,10 @@ class NativeVecEnv(VecEnv):
     def step_wait(self) -> VecEnvStepReturn:
         if not self._started or self._actions is None:
             raise RuntimeError("NativeVecEnv: call reset() and step_async() before step_wait()")
-        obs, rew, term, trunc, info = self.native.step(self._actions)
+        if self.looped:
+            obs, rew, term, trunc, info = _step_singles(self.native, self._actions)
+        else:
+            obs, rew, term, trunc, info = self.native.step(self._actions)
         self._actions = None
         obs = np.asarray(obs, dtype=np.float32)
         term = np.asarray(term, dtype=bool)
@@ -281,6 +284,27 @@ def _lean_infos(pos: Iterable[float], head: Iterable[float], failed: Any) -> lis
             np.asarray(failed, dtype=bool).tolist(),
         )
     ]
+
+
+def _step_singles(venv: NonholonomicVectorEnv, actions: Any) -> tuple[Any, ...]:
+    """The looped mode's step (``randomize=``): each robot's single env steps, as the native
+    env's own loop does, without its batched ``measurement`` infos (the adapter keeps the
+    lean ones); resets are the adapter's (:func:`_reset_rows_now`)."""
+    a = np.asarray(actions, dtype=float)
+    n = venv.num_envs
+    if a.shape != (n, 2):
+        raise ValueError(f"actions must have shape ({n}, 2), got {a.shape}")
+    res = [env.step(a[i]) for i, env in enumerate(venv._envs)]
+    info = {
+        "position_error": [r[4]["position_error"] for r in res],
+        "heading_error": [r[4]["heading_error"] for r in res],
+        "numerical_failure": [r[4]["numerical_failure"] for r in res],
+    }
+    obs = np.stack([r[0] for r in res])
+    rew = np.array([r[1] for r in res], dtype=np.float64)
+    term = np.array([r[2] for r in res], dtype=bool)
+    trunc = np.array([r[3] for r in res], dtype=bool)
+    return obs, rew, term, trunc, info
 
 
 def _reset_rows_now(
