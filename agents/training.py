@@ -1,11 +1,13 @@
 """Training SB3 agents on nh-envs: ``train(TrainArgs(...))`` (and ``nh-envs train``).
 
 One run trains one of stable-baselines3's PPO, SAC or TD3 **as it is**
-(:mod:`agents.algorithms`) on ``n_envs`` in-process envs (:mod:`agents.envs`: a
-``DummyVecEnv`` of ``gym.make(env_id, **env_kwargs)``, each in a ``Monitor``, with
-``VecNormalize`` when the config asks for it), with SB3's progress bar, a periodic evaluation
-through :func:`nh_envs.evaluation.evaluate` on held-out seeds and checkpoints
-(:mod:`agents.callbacks`), optional TensorBoard, and writes to ``--out``::
+(:mod:`agents.algorithms`) on ``n_envs`` in-process envs (:mod:`agents.envs`: nh-envs'
+native vector env through :class:`agents.vec_env.NativeVecEnv`, or a ``DummyVecEnv`` of
+``gym.make(env_id, **env_kwargs)``, each in a ``Monitor``, as the config's ``vec_env`` says,
+with ``VecNormalize`` when the config asks for it), with SB3's progress bar, a periodic
+evaluation through :func:`nh_envs.evaluation.evaluate` on held-out seeds and checkpoints
+(:mod:`agents.callbacks`), optional TensorBoard (``--tensorboard [DIR]``), and writes to
+``--out``::
 
     model.zip  vecnormalize.pkl  card.json  learning_curve.png  [checkpoints/]  [tb/]
 

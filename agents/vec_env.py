@@ -19,14 +19,18 @@ expects its own semantics; :class:`NativeVecEnv` presents the native env with th
   convention, and the native env's ``reset(seed=s)``), ``reset()`` returns the observations only.
 
 On the same seeds and actions it gives what the DummyVecEnv gives (tests/test_vec_env.py):
-exactly with ``randomize=`` (the native env then steps N single envs in a loop), to float
-rounding otherwise (the batched path runs the same formulas on ``(N,)`` arrays). It does not
-render. ``shaping=(k, γ)`` adds ``agents.envs.DistanceShaping``'s potential-based term
-batched (before the Monitor's bookkeeping, as in the single-env stack).
+to float rounding on the batched path (the same formulas on ``(N,)`` arrays), exactly with
+``randomize=``, where the native env holds one single env per robot (its looped mode) and the
+adapter steps those itself, without the native loop's batched ``measurement`` infos (a short
+PPO run then trains the same network as through DummyVecEnv). It does not render.
+``shaping=(k, γ)`` adds ``agents.envs.DistanceShaping``'s potential-based term batched (before
+the Monitor's bookkeeping, as in the single-env stack).
 
-SB3's partial reset has no public counterpart in the native env: :func:`_reset_rows_now` does
-it through the native env's own reset of rows (``NonholonomicVectorEnv._reset_rows``).
-This module imports stable-baselines3.
+SB3's same-step reset of some sub-envs has no public counterpart in the native env (Gymnasium's
+``reset(options={"reset_mask": ...})``): :func:`_reset_rows_now` does it with the native env's
+own reset of rows and observation (its private ``_reset_rows``, ``_snapshot``, ``_finish``),
+and :func:`_step_singles` steps the looped mode's envs (``_envs``); the tests above catch a
+change of those. This module imports stable-baselines3.
 """
 
 from __future__ import annotations
@@ -94,7 +98,6 @@ class NativeVecEnv(VecEnv):
             )
         self._phi = np.zeros(n)  # the shaping potential of each sub-env's current state
         super().__init__(n, self.native.single_observation_space, self.native.single_action_space)
-        self.metadata = {"render_modes": []}
         self._actions: np.ndarray | None = None
         self._started = False
         # the Monitor's bookkeeping, per sub-env

@@ -147,6 +147,9 @@ def test_seeding_convention():
     np.testing.assert_allclose(
         first, np.stack([e.reset(seed=7 + i)[0] for i, e in enumerate(single)]), atol=1e-6
     )
+    # the seeded draws themselves are exactly a single env's
+    for i, e in enumerate(single):
+        assert native.native._episodes[i].pose == e.unwrapped._episode.pose
 
 
 def test_same_ppo_model_as_dummy_vec_env_in_looped_mode():

@@ -3,9 +3,7 @@
 algo: ppo
 timesteps: 300000
 n_envs: 8
-# the shipped agent was trained through SB3's DummyVecEnv (vec_env: native is faster and gives
-# the same transitions, but another run of the trainer's float rounding is not guaranteed)
-vec_env: dummy
+vec_env: dummy  # the residual wrapper runs per env; the shipped agent was trained so
 # a second run with scale 0.1 (log_std_init -1.0) was worse where it matters (low grip 12 mm vs
 # 6.4 mm) and not better where backstepping is exact (nominal spline 3.9 mm vs 3.6 mm).
 residual: {baseline: backstepping, scale: 0.3}

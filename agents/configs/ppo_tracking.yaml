@@ -8,9 +8,7 @@
 algo: ppo
 timesteps: 400000
 n_envs: 8
-# the shipped agent was trained through SB3's DummyVecEnv (vec_env: native is faster and gives
-# the same transitions, but another run of the trainer's float rounding is not guaranteed)
-vec_env: dummy
+vec_env: dummy  # the shipped agent was trained so: its card's command retrains the same model
 env_kwargs:
   reference: random_spline
   duration: 20.0

@@ -3,9 +3,7 @@
 algo: td3
 timesteps: 300000
 n_envs: 4
-# the shipped agent was trained through SB3's DummyVecEnv (vec_env: native is faster and gives
-# the same transitions, but another run of the trainer's float rounding is not guaranteed)
-vec_env: dummy
+vec_env: dummy  # as the shipped off-policy agent (sac_tracking) was trained
 env_kwargs:
   reference: random_spline
   duration: 20.0
