@@ -11,8 +11,9 @@ SB3's PPO (``MlpPolicy``, ``n_steps=256``, ``batch_size=256``, ``n_epochs`` of
   ``Monitor``-wrapped envs (SB3's ``make_vec_env``),
 
 at each ``--n-envs`` (default 8 and 64). The table gives training env-steps/s and the ratio to
-Pendulum at the same number of envs (target: adapter ≥ 1.0, docs/benchmarks.md). Each rate is
-the best of ``--rounds`` measurements (the rows interleaved), after one warm-up iteration.
+Pendulum at the same number of envs (target: adapter ≥ 1.0, docs/benchmarks.md), also per CPU
+second of this process (steadier when other processes share the cores). Each rate is the best
+of ``--rounds`` measurements (the rows interleaved), after one warm-up iteration.
 
 Run: ``python benchmarks/bench_training.py [--seconds S | --timesteps N | --quick]
 [--n-envs 8 64] [--env-kwargs JSON]``.
@@ -71,10 +72,11 @@ class _Run:
         )
         self.model.learn(N_STEPS * self.n)  # warm-up: one rollout and one update
 
-    def rate(self, seconds: float | None, timesteps: int | None) -> float:
-        """Training env-steps/s over ``timesteps`` (whole iterations) or ``seconds``."""
+    def rate(self, seconds: float | None, timesteps: int | None) -> tuple[float, float]:
+        """Training env-steps per wall second and per CPU second of this process, over
+        ``timesteps`` (whole iterations) or ``seconds``."""
         chunk = N_STEPS * self.n
-        done, t0 = 0, time.perf_counter()
+        done, t0, c0 = 0, time.perf_counter(), time.process_time()
         while True:
             self.model.learn(chunk, reset_num_timesteps=False)
             done += chunk
@@ -82,7 +84,7 @@ class _Run:
             if (timesteps is not None and done >= timesteps) or (
                 seconds is not None and wall >= seconds
             ):
-                return done / wall
+                return done / wall, done / (time.process_time() - c0)
 
 
 def main() -> None:
@@ -109,24 +111,28 @@ def main() -> None:
         f"PPO MlpPolicy, n_steps {N_STEPS}, batch {BATCH}, n_epochs {N_EPOCHS}, 1 torch thread; "
         f"{ENV_ID} kwargs {env_kwargs}"
     )
-    print(
-        f"{'':<26}" + "".join(f"{f'{n} envs: steps/s':>20}{'/ Pendulum':>12}" for n in args.n_envs)
-    )
-    table: dict[str, dict[int, float]] = {name: {} for name in makers}
+    head = "".join(f"{f'{n} envs: steps/s':>20}{'/ Pendulum':>12}{'(cpu)':>8}" for n in args.n_envs)
+    print(f"{'':<26}{head}")
+    wall: dict[str, dict[int, float]] = {name: {} for name in makers}
+    cpu: dict[str, dict[int, float]] = {name: {} for name in makers}
     for n in args.n_envs:
         runs = {name: _Run(make(n)) for name, make in makers.items()}
         for _ in range(args.rounds):
             for name, run in runs.items():
-                r = run.rate(seconds, timesteps)
-                table[name][n] = max(table[name].get(n, 0.0), r)
+                w, c = run.rate(seconds, timesteps)
+                wall[name][n] = max(wall[name].get(n, 0.0), w)
+                cpu[name][n] = max(cpu[name].get(n, 0.0), c)
         for run in runs.values():
             run.model.get_env().close()
-    for name, rates in table.items():
+    ref = "Pendulum-v1 DummyVecEnv"
+    for name in makers:
         cells = ""
         for n in args.n_envs:
-            ratio = rates[n] / table["Pendulum-v1 DummyVecEnv"][n]
-            cells += f"{rates[n]:>20,.0f}{ratio:>12.2f}"
+            r_wall = wall[name][n] / wall[ref][n]
+            r_cpu = cpu[name][n] / cpu[ref][n]
+            cells += f"{wall[name][n]:>20,.0f}{r_wall:>12.2f}{r_cpu:>8.2f}"
         print(f"{name:<26}{cells}")
+    print("(cpu): the ratio of steps per CPU second of this process (steadier on a shared machine)")
 
 
 if __name__ == "__main__":

@@ -258,3 +258,9 @@ def test_tensorboard_run_writes_an_events_file(tmp_path):
     argv += ["--out", str(tmp_path / "run"), "--no-progress", "--tensorboard", str(tb)]
     assert main_train(argv) == 0
     assert list(tb.rglob("events.out.tfevents.*"))
+    from agents.cli import parse_train_args
+
+    assert parse_train_args(["--algo", "ppo", "--tensorboard", "--no-progress"]).tensorboard is True
+    assert parse_train_args(["--algo", "ppo"]).tensorboard is False
+    with pytest.raises(ValueError, match="tensorboard"):
+        TrainArgs(algo="ppo", tensorboard="")
