@@ -4,6 +4,7 @@ Monitor-wrapped single envs; the training venv factory's choice of vec env; Tens
 from __future__ import annotations
 
 import dataclasses
+from importlib.util import find_spec
 
 import numpy as np
 import pytest
@@ -88,6 +89,11 @@ def _compare(dummy, native, steps, exact, actions=None):
         ),
         ("nh_envs/PathFollowing-v0", {"duration": 0.6}),  # the task's memory (arclength)
         ("nh_envs/Parking-v0", {"duration": 0.4}),
+        pytest.param(  # not the default for pymunk, but it works
+            "nh_envs/ParkingObstacles-v0",
+            {"duration": 0.4},
+            marks=pytest.mark.skipif(not find_spec("pymunk"), reason="needs pymunk"),
+        ),
     ],
 )
 def test_batched_native_vec_env_equals_dummy_vec_env(env_id, kw):
