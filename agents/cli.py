@@ -4,7 +4,7 @@
                   [--timesteps N] [--seed S] [--out DIR] [--overwrite] [--n-envs N]
                   [--eval-freq N] [--eval-episodes N] [--residual BASELINE]
                   [--residual-scale X] [--checkpoint-freq N] [--checkpoint-dir DIR]
-                  [--tensorboard] [--no-progress]
+                  [--tensorboard [DIR]] [--no-progress]
 
 ``python -m agents.cli ...`` runs the same thing. The command line is recorded in the card.
 Before anything is built, the config is read and checked and ``--out`` is checked
@@ -106,7 +106,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--residual-scale", type=_scale, default=None)
     p.add_argument("--checkpoint-freq", type=_int(0), default=None, help="env steps (0: none)")
     p.add_argument("--checkpoint-dir", default=None)
-    p.add_argument("--tensorboard", action="store_true", help="log to <out>/tb")
+    p.add_argument(
+        "--tensorboard",
+        nargs="?",
+        const=True,
+        default=False,
+        metavar="DIR",
+        help="log to TensorBoard in DIR (default: <out>/tb); needs the tensorboard package",
+    )
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     return p
 

@@ -1,11 +1,13 @@
 """Training SB3 agents on nh-envs: ``train(TrainArgs(...))`` (and ``nh-envs train``).
 
 One run trains one of stable-baselines3's PPO, SAC or TD3 **as it is**
-(:mod:`agents.algorithms`) on ``n_envs`` in-process envs (:mod:`agents.envs`: a
-``DummyVecEnv`` of ``gym.make(env_id, **env_kwargs)``, each in a ``Monitor``, with
-``VecNormalize`` when the config asks for it), with SB3's progress bar, a periodic evaluation
-through :func:`nh_envs.evaluation.evaluate` on held-out seeds and checkpoints
-(:mod:`agents.callbacks`), optional TensorBoard, and writes to ``--out``::
+(:mod:`agents.algorithms`) on ``n_envs`` in-process envs (:mod:`agents.envs`: nh-envs'
+native vector env through :class:`agents.vec_env.NativeVecEnv`, or a ``DummyVecEnv`` of
+``gym.make(env_id, **env_kwargs)``, each in a ``Monitor``, as the config's ``vec_env`` says,
+with ``VecNormalize`` when the config asks for it), with SB3's progress bar, a periodic
+evaluation through :func:`nh_envs.evaluation.evaluate` on held-out seeds and checkpoints
+(:mod:`agents.callbacks`), optional TensorBoard (``--tensorboard [DIR]``), and writes to
+``--out``::
 
     card.json  model.safetensors  [obs_normalization.npz]  learning_curve.png
     [checkpoints/]  [tb/]
@@ -93,8 +95,9 @@ def train(args: TrainArgs) -> Path:
 
 
 def _tensorboard_dir(args: TrainArgs, out: Path) -> str | None:
-    """``<out>/tb`` if the run logs to TensorBoard (which must then be installed)."""
-    if not args.tensorboard:
+    """The TensorBoard directory (``--tensorboard DIR``, or ``<out>/tb``) if the run logs
+    there (the tensorboard package must then be installed)."""
+    if args.tensorboard is False:
         return None
     try:
         import tensorboard  # noqa: F401
@@ -102,7 +105,7 @@ def _tensorboard_dir(args: TrainArgs, out: Path) -> str | None:
         raise ImportError(
             "--tensorboard needs the tensorboard package: pip install tensorboard"
         ) from None
-    return str(out / "tb")
+    return str(out / "tb") if args.tensorboard is True else str(args.tensorboard)
 
 
 def _save(model: Any, venv: Any, cfg: AgentConfig, out: Path) -> dict[str, Any]:

@@ -3,6 +3,7 @@
 algo: ppo
 timesteps: 400000
 n_envs: 8
+vec_env: dummy  # the shipped agent was trained so: its card's command retrains the same model
 env_kwargs:
   duration: 20.0
   randomize:

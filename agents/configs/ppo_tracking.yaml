@@ -8,6 +8,7 @@
 algo: ppo
 timesteps: 400000
 n_envs: 8
+vec_env: dummy  # the shipped agent was trained so: its card's command retrains the same model
 env_kwargs:
   reference: random_spline
   duration: 20.0

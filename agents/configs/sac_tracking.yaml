@@ -6,6 +6,7 @@
 algo: sac
 timesteps: 300000
 n_envs: 4
+vec_env: dummy  # the shipped agent was trained so: its card's command retrains the same model
 env_kwargs:
   reference: random_spline
   duration: 20.0

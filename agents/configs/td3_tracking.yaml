@@ -3,6 +3,7 @@
 algo: td3
 timesteps: 300000
 n_envs: 4
+vec_env: dummy  # as the shipped off-policy agent (sac_tracking) was trained
 env_kwargs:
   reference: random_spline
   duration: 20.0
