@@ -11,6 +11,7 @@ order, the names and the slices, so the single env (a list of floats) and the ve
 from __future__ import annotations
 
 from collections.abc import Sequence
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -65,26 +66,46 @@ _SLIP = ("slip", 20, 23)
 class MeasurementLayout:
     """The measurement vector of one task: its names and the nested ``info`` dict."""
 
-    __slots__ = ("extras", "names", "size")
+    __slots__ = ("_arrays", "_items", "extras", "names", "size")
 
     def __init__(self, extras: Sequence[str] = ()) -> None:
         self.extras: tuple[str, ...] = tuple(extras)
         self.names: tuple[str, ...] = (*MEASUREMENT_NAMES, *self.extras)
         self.size = len(self.names)
+        base = len(MEASUREMENT_NAMES)
+        groups = [
+            *((key, a, b, None) for key, a, b in _GROUPS),
+            *((key, a, b, "reference") for key, a, b in _REFERENCE),
+            (*_SLIP, None),
+            *((name, base + j, base + j + 1, None) for j, name in enumerate(self.extras)),
+        ]
+        # one vector (a sequence of floats): C-level getters, a width-1 entry is a scalar
+        self._items = tuple(
+            (key, parent, itemgetter(*range(a, b)) if b > a + 1 else itemgetter(a))
+            for key, a, b, parent in groups
+        )
+        # a batch (an (N, d) array): column slices, a width-1 entry is an (N,) column
+        self._arrays = tuple(
+            (key, parent, slice(a, b) if b > a + 1 else a) for key, a, b, parent in groups
+        )
 
     def info(self, values: Any) -> dict[str, Any]:
         """``info["measurement"]`` from one vector (a sequence of floats: scalars and tuples)
         or from a batch (an ``(N, d)`` array: ``(N,)`` and ``(N, k)`` arrays)."""
+        out: dict[str, Any] = {}
+        ref: dict[str, Any] = {}
         if isinstance(values, np.ndarray) and values.ndim == 2:
-            return self._build(values, lambda a, b: values[:, a] if b == a + 1 else values[:, a:b])
-        v = values
-        return self._build(v, lambda a, b: v[a] if b == a + 1 else tuple(v[a:b]))
-
-    def _build(self, values: Any, get: Any) -> dict[str, Any]:
-        out: dict[str, Any] = {key: get(a, b) for key, a, b in _GROUPS}
-        out["reference"] = {key: get(a, b) for key, a, b in _REFERENCE}
-        out[_SLIP[0]] = get(_SLIP[1], _SLIP[2])
-        base = len(MEASUREMENT_NAMES)
-        for j, name in enumerate(self.extras):
-            out[name] = get(base + j, base + j + 1)
+            for key, parent, sl in self._arrays:
+                if parent is None:
+                    out[key] = values[:, sl]
+                else:
+                    out.setdefault(parent, ref)  # "reference" keeps its place in the dict
+                    ref[key] = values[:, sl]
+        else:
+            for key, parent, get in self._items:
+                if parent is None:
+                    out[key] = get(values)
+                else:
+                    out.setdefault(parent, ref)
+                    ref[key] = get(values)
         return out
