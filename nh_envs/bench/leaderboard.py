@@ -1,7 +1,9 @@
 """The benchmark runner and its leaderboard (``nh-envs bench``): CSV, Markdown, plots, run.json.
 
 :func:`run_bench` evaluates every policy on every scenario of a suite (one episode per seed,
-``n_jobs`` processes), :func:`aggregate` turns the episodes into one :class:`Entry` per
+``n_jobs`` processes or Ray tasks, :mod:`nh_envs.bench.backends`; finished episodes are
+written to ``episodes.jsonl`` as they finish, :mod:`nh_envs.bench.results_store`),
+:func:`aggregate` turns the episodes into one :class:`Entry` per
 (scenario, policy): the mean and a 95 % bootstrap interval over the seeds of every metric, and
 the policy's rank in the scenario. Ranking (docs/benchmarks.md: ``rmse_pos_ss`` is the headline):
 among the policies that can run the scenario, fewer failed episodes first, then the smaller
@@ -24,8 +26,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..evaluation import EpisodeResult, iter_jobs, run_jobs
+from ..evaluation import EpisodeResult, iter_jobs
 from ..evaluation import metrics as _m
+from .backends import LocalBackend, execute
 from .suites import Scenario
 
 __all__ = [
@@ -238,14 +241,30 @@ def run_bench(
     n_jobs: int = 1,
     progress: Callable[[int], Any] | None = None,
     notes: Sequence[str] = (),
+    backend: Any = None,
+    store: Any = None,
+    rerun_series: bool = True,
 ) -> BenchResult:
-    """Evaluate every policy on every scenario and seed; errors are recorded, not raised."""
+    """Evaluate every policy on every scenario and seed; errors are recorded, not raised.
+
+    ``backend`` (:mod:`nh_envs.bench.backends`; default ``LocalBackend(n_jobs)``) runs the
+    episodes; a ``store`` (:class:`~nh_envs.bench.results_store.ResultsStore`) gets each one as
+    it finishes, and the episodes it already holds are not run again (``rerun_series``: except
+    the first seed of each pair, whose time series the plots need).
+    """
     names = [p.name for p in policies]
     if len(set(names)) != len(names):
         raise ValueError(f"policy names repeat: {names}")
     t0 = time.perf_counter()
     jobs = iter_jobs(scenarios, policies, keep_series="first")
-    episodes = run_jobs(jobs, n_jobs, errors="record", progress=progress)
+    run_on = backend if backend is not None else LocalBackend(n_jobs)
+    episodes = execute(jobs, run_on, store, progress, rerun_series)
+    notes = list(notes)
+    if store is not None and store.restored:
+        notes.append(
+            f"{store.restored} of {len(jobs)} episodes were read from {store.path} (--resume); "
+            "the wall time is this run's"
+        )
     entries = aggregate(episodes, scenarios, names)
     return BenchResult(
         suite,

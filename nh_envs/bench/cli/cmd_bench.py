@@ -31,6 +31,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_n_jobs(p, default=max(1, os.cpu_count() or 1), help="processes (default: every core)")
     p.add_argument("--scenarios", default=None, help="comma-separated subset of the suite")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="local processes (default) or Ray tasks (needs nh-envs[ray])",
+    )
+    p.add_argument(
+        "--address",
+        default=None,
+        help="--backend ray: join this cluster ('auto', 'ray://HOST:10001' or HOST:PORT); "
+        "default: start a local one of --n-jobs CPUs",
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="skip the episodes already in OUT/episodes.jsonl (a previous, interrupted run)",
+    )
 
 
 def select_policies(text: str) -> tuple[list[Any], list[str]]:
@@ -58,7 +75,9 @@ def select_policies(text: str) -> tuple[list[Any], list[str]]:
 
 
 def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
+    from ..backends import make_backend
     from ..leaderboard import run_bench, write_results
+    from ..results_store import FILENAME, ResultsStore
     from ..suites import get_suite, validate_suite
 
     scenarios = get_suite(args.suite)
@@ -85,9 +104,29 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     )
     bar = progress_bar(n_eps, "episodes", "ep")
     try:
-        res = run_bench(
-            args.suite, scenarios, specs, n_jobs=n_jobs, progress=bar.update, notes=notes
+        with (
+            ResultsStore.in_dir(args.out, resume=args.resume) as store,
+            make_backend(args.backend, n_jobs=n_jobs, address=args.address) as backend,
+        ):
+            res = run_bench(
+                args.suite,
+                scenarios,
+                specs,
+                n_jobs=n_jobs,
+                progress=bar.update,
+                notes=notes,
+                backend=backend,
+                store=store,
+                rerun_series=not args.no_plots,
+            )
+    except KeyboardInterrupt:
+        bar.close()
+        print(
+            f"interrupted: the finished episodes are in {os.path.join(args.out, FILENAME)}; "
+            "rerun with --resume",
+            file=sys.stderr,
         )
+        return 130
     finally:
         bar.close()
     plotted = {e.scenario for e in res.episodes if e.series is not None and e.applicable}
