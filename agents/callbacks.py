@@ -2,14 +2,15 @@
 
 :class:`PeriodicEval` evaluates the current policy every ``eval.freq`` env steps on held-out
 seeds (:func:`agents.evaluation.evaluate_scenarios`), appends the result to the run's
-evaluation history (the card's ``eval_history``) and logs three metrics per scenario.
+evaluation history (the card's ``eval_history``), logs three metrics per scenario and calls
+``on_eval(timesteps, metrics)`` if given (``nh-envs sweep`` reports them to Ray Tune).
 :func:`make_callbacks` returns it and, if ``checkpoint_freq`` is set, SB3's
 ``CheckpointCallback``. This module imports stable-baselines3.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +37,7 @@ class PeriodicEval(BaseCallback):
         env_kwargs: Mapping[str, Any],
         task: str,
         history: list[dict[str, Any]],
+        on_eval: Callable[[int, dict[str, dict[str, float]]], Any] | None = None,
     ) -> None:
         super().__init__()
         self.venv = venv  # the training envs (their normalisation statistics)
@@ -46,6 +48,7 @@ class PeriodicEval(BaseCallback):
         self.history = history  # {"timesteps": ..., "metrics": {scenario: row}} per evaluation
         self.freq = cfg.eval.freq  # env steps between evaluations
         self.next_at = self.freq
+        self.on_eval = on_eval  # called with (timesteps, metrics) after each evaluation
 
     def _on_step(self) -> bool:
         if self.freq and self.num_timesteps >= self.next_at:
@@ -56,6 +59,8 @@ class PeriodicEval(BaseCallback):
             for sc, row in res.items():
                 for k in LOGGED_METRICS:
                     self.logger.record(f"eval/{sc}/{k}", row[k])
+            if self.on_eval is not None:
+                self.on_eval(int(self.num_timesteps), res)
         return True
 
 
@@ -67,10 +72,14 @@ def make_callbacks(
     task: str,
     checkpoint_dir: Path,
     history: list[dict[str, Any]],
+    on_eval: Callable[[int, dict[str, dict[str, float]]], Any] | None = None,
 ) -> list[BaseCallback]:
-    """The periodic evaluation and, if ``cfg.checkpoint_freq``, checkpoints every that many
-    env steps (``model_<steps>_steps.zip`` and the ``VecNormalize`` statistics)."""
-    callbacks: list[BaseCallback] = [PeriodicEval(venv, cfg, env_id, env_kwargs, task, history)]
+    """The periodic evaluation (``on_eval(timesteps, metrics)`` after each one) and, if
+    ``cfg.checkpoint_freq``, checkpoints every that many env steps (``model_<steps>_steps.zip``
+    and the ``VecNormalize`` statistics)."""
+    callbacks: list[BaseCallback] = [
+        PeriodicEval(venv, cfg, env_id, env_kwargs, task, history, on_eval)
+    ]
     if cfg.checkpoint_freq:
         callbacks.append(
             CheckpointCallback(

@@ -1,10 +1,11 @@
 """The agents as installed policies: the entry point ``agents`` of ``nh_envs.policies``.
 
 :data:`plugin` lists the shipped agents (``agents/pretrained/``), loads an agent directory
-given as a path, and runs ``nh-envs train``. It needs torch and stable-baselines3 (the ``rl``
-extra); without them ``names()`` raises an ``ImportError`` naming the install, and
-``nh-envs list`` shows the agents as unavailable. :class:`AgentFactory` is the picklable recipe
-the evaluator runs: the agent is loaded once per process and deep-copied per episode.
+given as a path, and runs ``nh-envs train`` and ``nh-envs sweep``. It needs torch and
+stable-baselines3 (the ``rl`` extra); without them ``names()`` raises an ``ImportError`` naming
+the install, and ``nh-envs list`` shows the agents as unavailable. :class:`AgentFactory` is the
+picklable recipe the evaluator runs: the agent is loaded once per process and deep-copied per
+episode.
 """
 
 from __future__ import annotations
@@ -81,7 +82,8 @@ class AgentFactory:
 
 
 class AgentsPlugin:
-    """The shipped agents by name, agent directories by path, and ``nh-envs train``."""
+    """The shipped agents by name, agent directories by path, ``nh-envs train`` and
+    ``nh-envs sweep``."""
 
     details = False  # nh-envs list prints names only (describing an agent loads its model)
 
@@ -112,6 +114,13 @@ class AgentsPlugin:
         from .cli import main_train
 
         return int(main_train(list(argv)) or 0)
+
+    def sweep(self, config: str, *, out: str | None = None, resume: bool = False) -> int:
+        """``nh-envs sweep CONFIG`` (:mod:`agents.sweep`; Ray is initialised by the caller)."""
+        _require_rl()
+        from .sweep import sweep_command
+
+        return sweep_command(config, out=out, resume=resume)
 
 
 plugin = AgentsPlugin()

@@ -18,6 +18,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -30,8 +31,13 @@ from .evaluation import evaluate_scenarios, snapshot_policy
 __all__ = ["train", "TrainArgs"]
 
 
-def train(args: TrainArgs) -> Path:
-    """Run one training (module docstring); returns the output directory."""
+def train(
+    args: TrainArgs, on_eval: Callable[[int, dict[str, dict[str, float]]], Any] | None = None
+) -> Path:
+    """Run one training (module docstring); returns the output directory.
+
+    ``on_eval(timesteps, metrics)`` is called after each periodic evaluation with its
+    ``{scenario: {metric: mean}}`` (:mod:`agents.sweep` reports them to Ray Tune)."""
     import torch
     from stable_baselines3.common.utils import set_random_seed
 
@@ -50,7 +56,7 @@ def train(args: TrainArgs) -> Path:
     model = build_model(cfg, venv, args.seed, tb)
     history: list[dict[str, Any]] = []
     ckdir = Path(args.checkpoint_dir) if args.checkpoint_dir else out / "checkpoints"
-    callbacks = make_callbacks(venv, cfg, args.env, env_kwargs, task, ckdir, history)
+    callbacks = make_callbacks(venv, cfg, args.env, env_kwargs, task, ckdir, history, on_eval)
 
     load_start = os.getloadavg()[0]
     t0, c0 = time.perf_counter(), time.process_time()

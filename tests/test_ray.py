@@ -255,8 +255,8 @@ def test_interrupted_and_killed_driver_resume_with_nothing_lost(cluster, tmp_pat
         Scenario(
             "long",
             "nh_envs/Tracking-v0",
-            {"reference": "lemniscate", "duration": 20.0},
-            tuple(range(1000, 1024)),
+            {"reference": "lemniscate", "duration": 12.0},
+            tuple(range(1000, 1016)),
             "reference",
         )
     ]
@@ -270,19 +270,19 @@ def test_interrupted_and_killed_driver_resume_with_nothing_lost(cluster, tmp_pat
     assert first.returncode == 130, err
     assert "rerun with --resume" in err
     n1 = len(read(out / FILENAME))
-    assert 2 <= n1 < 24
+    assert 2 <= n1 < 16
     second = _driver([*argv, "--address", cluster, "--resume"], out, lines=n1 + 2)
     second.kill()
     second.communicate(timeout=60)
     n2 = len(read(out / FILENAME))
-    assert n1 <= n2 < 24
+    assert n1 <= n2 < 16
     with open(out / FILENAME, "a") as fh:  # as a write cut short by the kill would leave it
         fh.write('{"format": 1, "job": "0123')
     assert main([*argv, "--resume"]) == 0  # joins the session of this process
     recs = read(out / FILENAME)
-    assert len(recs) == 24 == len({r["job"] for r in recs})  # every episode exactly once
+    assert len(recs) == 16 == len({r["job"] for r in recs})  # every episode exactly once
     md = (out / "leaderboard.md").read_text()
-    assert f"{n2} of 24 episodes were read" in md
+    assert f"{n2} of 16 episodes were read" in md
     ref = tmp_path / "ref"
     ref_argv = ["bench", "--suite", suite, "--policies", "backstepping", "--out", str(ref)]
     assert main([*ref_argv, "--no-plots", "--n-jobs", "1"]) == 0

@@ -103,20 +103,23 @@ class LocalBackend:
         self.close()
 
 
-def import_ray() -> Any:
-    """The ``ray`` module, or an ``ImportError`` naming the install."""
+def import_ray(what: str = "--backend ray") -> Any:
+    """The ``ray`` module, or an ``ImportError`` saying that ``what`` needs it, and the install."""
     try:
         import ray
     except ImportError as exc:
-        raise ImportError(f"--backend ray needs Ray; install it with: {RAY_HINT}") from exc
+        raise ImportError(f"{what} needs Ray; install it with: {RAY_HINT}") from exc
     return ray
 
 
 @contextlib.contextmanager
-def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iterator[Any]:
+def ray_session(
+    address: str | None = None, num_cpus: int | None = None, what: str = "--backend ray"
+) -> Iterator[Any]:
     """A Ray session: the process's own if Ray is initialised, else ``ray.init`` of ``address``
-    (``None``: a new local cluster of ``num_cpus`` CPUs), shut down on exit. Yields ``ray``."""
-    ray = import_ray()
+    (``None``: a new local cluster of ``num_cpus`` CPUs), shut down on exit. Yields ``ray``
+    (``nh-envs sweep`` runs in one too)."""
+    ray = import_ray(what)
     if ray.is_initialized():
         yield ray
         return

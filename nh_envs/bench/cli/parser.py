@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import argparse
 
-from . import cmd_bench, cmd_eval, cmd_list, cmd_play, cmd_train
+from . import cmd_bench, cmd_eval, cmd_list, cmd_play, cmd_sweep, cmd_train
 
 __all__ = ["COMMANDS", "build_parser"]
 
 #: subcommand -> its module (``HELP``, ``DESCRIPTION``, ``add_arguments``, ``run``)
 COMMANDS = {"list": cmd_list, "eval": cmd_eval, "bench": cmd_bench, "play": cmd_play}
+COMMANDS["sweep"] = cmd_sweep  # Ray Tune, through the agents package (nh-envs[rl,ray])
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -17,7 +18,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="nh-envs",
         description="nh-envs: nonholonomic robot environments, baselines and benchmarks.",
     )
-    sub = p.add_subparsers(dest="command", metavar="{list,eval,bench,play,train}")
+    sub = p.add_subparsers(dest="command", metavar="{list,eval,bench,play,sweep,train}")
     sub.required = True
     for name, mod in COMMANDS.items():
         mod.add_arguments(sub.add_parser(name, help=mod.HELP, description=mod.DESCRIPTION))
