@@ -127,16 +127,18 @@ def _cards(out: Path) -> dict[str, str]:
     }
 
 
-def _finished(out: Path) -> bool:
-    """Whether Tune recorded a trial's final report (its result.json, written by the driver)."""
+def _finished(out: Path) -> set[str]:
+    """The trials whose final report Tune recorded (in result.json, written by the driver; a
+    checkpoint the driver had not recorded when interrupted is trained again)."""
+    done = set()
     for p in out.glob("tune/*/result.json"):
         for line in p.read_text().splitlines():
             try:
                 if json.loads(line).get("final"):
-                    return True
+                    done.add(p.parent.name)
             except json.JSONDecodeError:  # a line being written
                 pass
-    return False
+    return done
 
 
 @pytest.mark.xdist_group("ray")
@@ -158,8 +160,9 @@ def test_smoke_sweep_interrupted_resumed_and_its_best_agent_loads(cluster, tmp_p
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err[-3000:]
     assert "rerun with --resume" in err
-    before = _cards(out)
-    assert 1 <= len(before) < 4
+    recorded = _finished(out)
+    before = {t: stamp for t, stamp in _cards(out).items() if t in recorded}
+    assert 1 <= len(before) == len(recorded) < 4
     assert main(["sweep", SMOKE, "--out", str(out)]) == 2  # not over it without --resume
     assert "pass --resume" in capsys.readouterr().err
     assert main(["sweep", SMOKE, "--out", str(out), "--resume"]) == 0  # in this Ray session
