@@ -2,7 +2,7 @@
 
 :data:`plugin` lists the shipped agents (``agents/pretrained/``), loads an agent directory
 given as a path (a pickle-based one only with ``trust_pickle=True``: :mod:`agents.legacy`),
-runs ``nh-envs train`` and ``nh-envs export``. It needs torch and stable-baselines3 (the ``rl``
+runs ``nh-envs train``, ``nh-envs sweep`` and ``nh-envs export``. It needs torch and stable-baselines3 (the ``rl``
 extra); without them ``names()`` raises an ``ImportError`` naming the install, and
 ``nh-envs list`` shows the agents as unavailable. :class:`AgentFactory` is the picklable recipe
 the evaluator runs: the agent is loaded once per process and deep-copied per episode.
@@ -86,7 +86,7 @@ class AgentFactory:
 
 class AgentsPlugin:
     """The shipped agents by name, agent directories by path, ``nh-envs train`` and
-    ``nh-envs export``."""
+    ``nh-envs export`` and ``nh-envs sweep``."""
 
     details = False  # nh-envs list prints names only (describing an agent loads its model)
 
@@ -133,6 +133,13 @@ class AgentsPlugin:
         from .cli import main_train
 
         return int(main_train(list(argv)) or 0)
+
+    def sweep(self, config: str, *, out: str | None = None, resume: bool = False) -> int:
+        """``nh-envs sweep CONFIG`` (:mod:`agents.sweep`; Ray is initialised by the caller)."""
+        _require_rl()
+        from .sweep import sweep_command
+
+        return sweep_command(config, out=out, resume=resume)
 
 
 plugin = AgentsPlugin()

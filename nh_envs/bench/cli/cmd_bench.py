@@ -36,6 +36,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_n_jobs(p, default=max(1, os.cpu_count() or 1), help="processes (default: every core)")
     p.add_argument("--scenarios", default=None, help="comma-separated subset of the suite")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="local processes (default) or Ray tasks (needs nh-envs[ray])",
+    )
+    p.add_argument(
+        "--address",
+        default=None,
+        help="--backend ray: join this cluster ('auto', 'ray://HOST:10001' or HOST:PORT); "
+        "default: start a local one of --n-jobs CPUs",
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="skip the episodes already in OUT/episodes.jsonl (a previous, interrupted run)",
+    )
 
 
 def select_policies(text: str) -> tuple[list[Any], list[str]]:
@@ -86,7 +103,9 @@ def check_plots(plots: bool) -> None:
 
 
 def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
+    from ..backends import make_backend
     from ..leaderboard import result_files, run_bench, write_results
+    from ..results_store import FILENAME, ResultsStore
     from ..suites import validate_suite
 
     scenarios = load_suite(args.suite)
@@ -107,8 +126,9 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     )
     validate_suite(scenarios, check_envs=True)  # a bad kwarg fails now, naming the scenario
     check_plots(not args.no_plots)
-    files = result_files([sc.name for sc in scenarios], plots=not args.no_plots)
-    check_out_dir(args.out, files, overwrite=args.overwrite)  # before the run, not after it
+    files = [*result_files([sc.name for sc in scenarios], plots=not args.no_plots), FILENAME]
+    # before the run, not after it; --resume continues the command's own files in --out
+    check_out_dir(args.out, files, overwrite=args.overwrite or args.resume)
     for n in notes:
         print(f"note: {n}", file=sys.stderr)
     n_jobs = args.n_jobs
@@ -120,9 +140,29 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     )
     bar = progress_bar(n_eps, "episodes", "ep")
     try:
-        res = run_bench(
-            args.suite, scenarios, specs, n_jobs=n_jobs, progress=bar.update, notes=notes
+        with (
+            ResultsStore.in_dir(args.out, resume=args.resume) as store,
+            make_backend(args.backend, n_jobs=n_jobs, address=args.address) as backend,
+        ):
+            res = run_bench(
+                args.suite,
+                scenarios,
+                specs,
+                n_jobs=n_jobs,
+                progress=bar.update,
+                notes=notes,
+                backend=backend,
+                store=store,
+                rerun_series=not args.no_plots,
+            )
+    except KeyboardInterrupt:
+        bar.close()
+        print(
+            f"interrupted: the finished episodes are in {os.path.join(args.out, FILENAME)}; "
+            "rerun with --resume",
+            file=sys.stderr,
         )
+        return 130
     finally:
         bar.close()
     plotted = {e.scenario for e in res.episodes if e.series is not None and e.applicable}

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from . import cmd_bench, cmd_eval, cmd_export, cmd_list, cmd_play, cmd_train
+from . import cmd_bench, cmd_eval, cmd_export, cmd_list, cmd_play, cmd_sweep, cmd_train
 from .arguments import ArgumentParser
 from .errors import EPILOG
 
@@ -17,6 +17,7 @@ COMMANDS = {
     "bench": cmd_bench,
     "play": cmd_play,
     "export": cmd_export,
+    "sweep": cmd_sweep,  # Ray Tune, through the agents package (nh-envs[rl,ray])
 }
 #: every parser's help ends in the exit statuses (EPILOG), its lines kept
 _FORMAT = argparse.RawDescriptionHelpFormatter
@@ -29,7 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=_FORMAT,
     )
-    sub = p.add_subparsers(dest="command", metavar="{list,eval,bench,play,export,train}")
+    sub = p.add_subparsers(dest="command", metavar="{list,eval,bench,play,export,sweep,train}")
     sub.required = True
     for name, mod in COMMANDS.items():
         sp = sub.add_parser(
