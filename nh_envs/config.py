@@ -12,15 +12,44 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from .dynamics.bounds import check_start
 from .dynamics.disturbance import DisturbanceSpec, make_disturbance_spec
 from .params import RobotParams, get_robot
 from .references import Path, Reference, TargetPose, make_path, make_reference
 from .tasks import TASKS, ParkingTask, PathFollowingTask, Task, TrackingTask
-from .validation import InvalidTypeError, boolean, choice, nonneg, pair, positive, real, triple
+from .validation import (
+    InvalidTypeError,
+    boolean,
+    choice,
+    is_real,
+    nonneg,
+    pair,
+    positive,
+    real,
+    triple,
+)
 
-__all__ = ["EnvConfig", "ENV_KWARGS", "OBS_MODES", "build_config", "build_task"]
+__all__ = [
+    "EnvConfig",
+    "ENV_KWARGS",
+    "OBS_MODES",
+    "MAX_DT",
+    "MAX_DURATION",
+    "MAX_NOISE",
+    "MAX_START_OFFSET",
+    "build_config",
+    "build_task",
+]
 
 OBS_MODES = ("task", "measurement")
+#: the longest control period ``dt`` [s]
+MAX_DT = 1.0
+#: the longest episode ``duration`` [s] (2.8 h; at dt = 0.01 that is 1e6 steps)
+MAX_DURATION = 1e4
+#: the largest noise σ (pose [m] and [rad], wheel speeds [rad/s])
+MAX_NOISE = 1e3
+#: the largest start-offset half-width ``init_position`` [m] and ``init_heading`` [rad]
+MAX_START_OFFSET = 1e5
 MISMATCH_FIELDS = ("mass", "inertia", "wheel_radius", "half_track", "wheel_inertia", "com_offset")
 
 #: the keyword arguments of NonholonomicEnv (anything else goes to the reference)
@@ -61,34 +90,36 @@ class EnvConfig:
     task: str = "tracking"
     plant: str = "rigid"
     robot: RobotParams = field(default_factory=lambda: get_robot("pioneer_p3dx"))
-    dt: float = 0.02  # control period [s]
-    duration: float = 20.0  # episode length [s] (truncation)
+    dt: float = 0.02  # control period, in (0, MAX_DT = 1] [s]
+    duration: float = 20.0  # episode length (truncation), in [dt, MAX_DURATION = 1e4] [s]
     n_substeps: int | None = None  # plant substeps per control period (None: plant default)
     friction: tuple[float, float] | None = None  # true (c_v [N m s], c_c [N m]) per wheel
     mismatch: tuple[tuple[str, float], ...] = ()  # true = nominal field x factor
     disturbance: DisturbanceSpec = field(default_factory=DisturbanceSpec)
-    noise_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)  # σ of x, y [m], θ [rad]
-    noise_wheel: float = 0.0  # σ of the wheel speeds [rad/s]
+    noise_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)  # σ of x, y [m], θ [rad], <= 1e3
+    noise_wheel: float = 0.0  # σ of the wheel speeds, <= MAX_NOISE = 1e3 [rad/s]
     observation: str = "task"
     action_delay: bool = False  # apply the previous action (one-step actuation delay)
-    init_position: float = 0.1  # half-width of the uniform start offset in x, y [m]
-    init_heading: float = 0.1  # half-width of the uniform start offset in θ [rad]
-    initial_pose: tuple[float, float, float] | None = None  # a fixed start (paper experiments)
-    initial_velocity: tuple[float, float] = (0.0, 0.0)  # (v, ω) at the start
+    init_position: float = 0.1  # half-width of the uniform start offset in x, y, <= 1e5 [m]
+    init_heading: float = 0.1  # half-width of the uniform start offset in θ, <= 1e5 [rad]
+    # a fixed start (paper experiments): |x|, |y| <= 1e6 m, |θ| <= 1e6 rad (dynamics.bounds)
+    initial_pose: tuple[float, float, float] | None = None
+    # (v, ω) at the start, within the true robot's state bounds (dynamics.bounds)
+    initial_velocity: tuple[float, float] = (0.0, 0.0)
     max_error: float | None = None  # lost-the-reference distance [m] (None: task default)
     plant_options: tuple[tuple[str, Any], ...] = ()  # e.g. epsilon, grip, obstacles
 
     def __post_init__(self) -> None:
         choice("task", self.task, sorted(TASKS))
         choice("observation", self.observation, OBS_MODES)
-        positive("dt", self.dt, unit="s")
-        positive("duration", self.duration, unit="s")
+        positive("dt", self.dt, unit="s", hi=MAX_DT)
+        positive("duration", self.duration, unit="s", hi=MAX_DURATION)
         if self.duration < self.dt:
             raise ValueError(f"duration ({self.duration}) must be >= dt ({self.dt})")
-        for name in ("init_position", "init_heading", "noise_wheel"):
-            nonneg(name, getattr(self, name))
-        if min(self.noise_pose) < 0:
-            raise ValueError(f"noise pose σ must be >= 0, got {self.noise_pose}")
+        for name in ("init_position", "init_heading"):
+            nonneg(name, getattr(self, name), hi=MAX_START_OFFSET)
+        nonneg("noise_wheel", self.noise_wheel, hi=MAX_NOISE)
+        triple("noise pose σ", self.noise_pose, lo=0.0, hi=MAX_NOISE)
         boolean("action_delay", self.action_delay)
         for k, f in self.mismatch:
             if k not in MISMATCH_FIELDS:
@@ -124,7 +155,7 @@ def _parse_friction(value: Any) -> tuple[float, float] | None:
         if unknown:
             raise TypeError(f"friction got unknown key(s) {unknown}; valid: viscous, coulomb")
         value = (value.get("viscous", 0.0), value.get("coulomb", 0.0))
-    return pair("friction", value, lo=0.0, what="(c_v [N m s], c_c [N m])")
+    return pair("friction", value, lo=0.0, hi=1e6, what="(c_v [N m s], c_c [N m]) <= 1e6")
 
 
 def _parse_noise(value: Any) -> tuple[tuple[float, float, float], float]:
@@ -134,12 +165,12 @@ def _parse_noise(value: Any) -> tuple[tuple[float, float, float], float]:
         unknown = sorted(set(value) - {"pose", "wheel_speeds"})
         if unknown:
             raise TypeError(f"noise got unknown key(s) {unknown}; valid: pose, wheel_speeds")
-        pose = triple("noise['pose']", value.get("pose", 0.0), broadcast=True, lo=0.0)
-        wheel = nonneg("noise['wheel_speeds']", value.get("wheel_speeds", 0.0))
+        pose = triple("noise['pose']", value.get("pose", 0.0), broadcast=True, lo=0.0, hi=MAX_NOISE)
+        wheel = nonneg("noise['wheel_speeds']", value.get("wheel_speeds", 0.0), hi=MAX_NOISE)
         return pose, wheel
-    if isinstance(value, (str, bytes, bool)) or not isinstance(value, (int, float)):
+    if not is_real(value):
         raise InvalidTypeError(f"noise must be None, a number or a dict, got {value!r}")
-    sigma = float(value)
+    sigma = nonneg("noise", value, hi=MAX_NOISE)
     return (sigma, sigma, sigma), sigma
 
 
@@ -236,8 +267,9 @@ def build_config(
     plant_options = {
         key: val
         for key, val in (
-            ("epsilon", epsilon),
-            ("grip", grip),
+            # typed here (the message names the kwarg); their ranges are the plant's
+            ("epsilon", None if epsilon is None else real("epsilon", epsilon)),
+            ("grip", None if grip is None else real("grip", grip)),
             ("obstacles", obstacles),
             ("arena", arena),
         )
@@ -266,6 +298,15 @@ def build_config(
         initial_velocity=pair("initial_velocity", initial_velocity, what="(v, ω)"),
         max_error=None if max_error is None else float(max_error),
         plant_options=tuple(sorted(plant_options.items())),
+    )
+    if config.initial_pose is not None:
+        check_start(config.initial_pose, (0.0, 0.0), config.robot, pose_name="initial_pose")
+    try:
+        true_robot = config.true_robot()
+    except ValueError as exc:
+        raise ValueError(f"{exc} (the true robot: robot x mismatch, with friction)") from None
+    check_start(
+        (0.0, 0.0, 0.0), config.initial_velocity, true_robot, velocity_name="initial_velocity"
     )
     built = build_task(
         task, reference, dict(reference_kwargs), target, path_speed, config.duration, max_error

@@ -17,18 +17,21 @@ from gymnasium import spaces
 
 from .config import EnvConfig, build_config
 from .dynamics import make_plant
+from .dynamics.bounds import state_bounds
 from .dynamics.plant import Plant
 from .episode import Episode, new_episode
 from .measurement import MEASUREMENT_NAMES, MeasurementLayout
 from .params import RobotParams
 from .references import Path, Reference, TargetPose, check_feasible
-from .step import Snapshot, observe, transition
+from .step import MATH_ERRORS, Snapshot, observe, representable, transition
 from .tasks import Task, TrackingTask
-from .validation import boolean, choice
+from .validation import boolean, choice, real_array
 
 __all__ = ["NonholonomicEnv", "EnvConfig", "MEASUREMENT_NAMES"]
 
 _ACTION_NAMES = ("prev_action_R", "prev_action_L")
+_F32 = np.dtype(np.float32)
+_F64 = np.dtype(np.float64)
 
 
 class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -225,6 +228,8 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         self._episode = ep
         self.nominal_robot, self.true_robot = ep.nominal, ep.robot
         self._dist = ep.disturbance
+        #: the bounds of a valid state of this episode's robot (dynamics.bounds)
+        self._bounds = state_bounds(ep.robot)
         states, events = self.plant.initial_state(
             np.array([ep.pose]), np.array([ep.velocity]), ep.robot
         )
@@ -239,6 +244,11 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         cols, mvec, errors = observe(
             self.task, self.config, self.true_robot, self._snapshot(), self._prev_action, math
         )
+        if not representable(cols, mvec):
+            raise ValueError(
+                "the start observation is not finite in float32 (check the reference's "
+                f"parameters and the start state): {cols!r}"
+            )
         obs, info = self._finish(cols, mvec, errors, collision)
         self._last_obs = obs
         if self.render_mode == "human":
@@ -246,16 +256,17 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         return obs, info
 
     def _check_action(self, action: Any) -> tuple[float, float]:
-        if type(action) is np.ndarray and action.shape == (2,):  # the common case, fast
+        if (
+            type(action) is np.ndarray
+            and action.shape == (2,)
+            and (action.dtype is _F32 or action.dtype is _F64)
+        ):  # the common case, fast
             a0, a1 = float(action[0]), float(action[1])
             if math.isfinite(a0) and math.isfinite(a1):
                 return min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
-        a = np.asarray(action, dtype=float)
-        if a.size != 2:
-            raise ValueError(f"action must have 2 entries (τR, τL fractions), got shape {a.shape}")
-        a = a.reshape(2)
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {action!r}")
+        a = real_array(
+            "action", action, (2,), what="(2 entries: τR, τL fractions of the torque limit)"
+        )
         return min(max(float(a[0]), -1.0), 1.0), min(max(float(a[1]), -1.0), 1.0)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -270,35 +281,38 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         lim = robot.torque_limit
         torque = (act[0] * lim, act[1] * lim)
         d = self._dist(self._t) if self._dist is not None else (0.0, 0.0)
-        s_new, events = self.plant.step_scalar(self._s, torque, d, robot, cfg.dt)
+        try:
+            s_new, events = self.plant.step_scalar(self._s, torque, d, robot, cfg.dt)
+        except MATH_ERRORS:  # a math domain error, a division by zero or an overflow
+            self._k += 1
+            return self._failure(a)
         self._k += 1
-        if not all(map(math.isfinite, s_new)):
-            info = {
-                "numerical_failure": True,
-                "position_error": math.nan,
-                "heading_error": math.nan,
-            }
-            self._prev_action = a
-            return self._last_obs.copy(), 0.0, True, False, info
+        if not self.plant.is_valid_scalar(s_new, robot, self._bounds):
+            return self._failure(a)
         self._s = s_new
         collision = bool(events["collision"]) if self._has_collision else None
         self._t = self._k * cfg.dt
         self._torque = torque
         pa = self._prev_action
         self._prev_action = a
-        cols, reward, terminated, truncated, mvec, errors = transition(
-            self.task,
-            cfg,
-            robot,
-            self._snapshot(),
-            self._k,
-            a,
-            pa,
-            a,
-            collision,
-            self.collision_terminates,
-            math,
-        )
+        try:
+            cols, reward, terminated, truncated, mvec, errors = transition(
+                self.task,
+                cfg,
+                robot,
+                self._snapshot(),
+                self._k,
+                a,
+                pa,
+                a,
+                collision,
+                self.collision_terminates,
+                math,
+            )
+        except MATH_ERRORS:
+            return self._failure(a)
+        if not representable(cols, mvec):  # the float32 observation would overflow
+            return self._failure(a)
         obs, info = self._finish(cols, mvec, errors, collision)
         self._last_obs = obs
         if self.render_mode is not None:
@@ -306,6 +320,15 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             if self.render_mode == "human":
                 self.render()
         return obs, reward, terminated, truncated, info
+
+    def _failure(
+        self, a: tuple[float, float]
+    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """A numerical failure (:mod:`nh_envs.dynamics.bounds`): the episode ends, the last
+        valid observation is returned with reward 0 and ``info["numerical_failure"]``."""
+        self._prev_action = a
+        info = {"numerical_failure": True, "position_error": math.nan, "heading_error": math.nan}
+        return self._last_obs.copy(), 0.0, True, False, info
 
     def _snapshot(self) -> Snapshot:
         """The current true state as the step core's components (with the noise draws)."""

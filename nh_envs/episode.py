@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .config import EnvConfig
+from .dynamics.bounds import check_start
 from .dynamics.disturbance import Disturbance
 from .params import RobotParams
 from .randomization import EpisodeDraw
@@ -70,6 +71,9 @@ def new_episode(
     """Draw one episode from the env's seeded generator.
 
     ``options`` may hold ``pose`` (x, y, θ) and ``velocity`` (v, ω): they set the start exactly.
+    The start must be valid (:func:`~nh_envs.dynamics.bounds.check_start`: ``|x|, |y| ≤ 1e6 m``,
+    ``|θ| ≤ 1e6 rad``, ``(v, ω)`` within the true robot's bounds), else ``ValueError`` naming
+    the option.
     Without them the start is ``cfg.initial_pose`` if given, else the seeded start offset.
     ``draw`` (from ``randomize=``, :class:`~nh_envs.randomization.EpisodeDraw`) changes the
     true robot, the disturbance and the start-offset widths; the nominal robot stays
@@ -98,14 +102,18 @@ def new_episode(
     drawn = _start_offset(task, rng, init_position, init_heading)
     dist = dist_spec.draw(rng) if dist_spec.kind != "none" else None
     if "pose" in options:
-        pose = triple("options['pose']", options["pose"], what="(x, y, θ)")
+        pose_name = "options['pose']"
+        pose = triple(pose_name, options["pose"], what="(x, y, θ)")
     elif cfg.initial_pose is not None:
-        pose = cfg.initial_pose
+        pose_name, pose = "initial_pose", cfg.initial_pose
     else:
+        pose_name = "the start pose (the task's start plus the init_position/init_heading offset)"
         pose = drawn
-    velocity = (
-        pair("options['velocity']", options["velocity"], what="(v, ω)")
-        if "velocity" in options
-        else cfg.initial_velocity
-    )
+    if "velocity" in options:
+        velocity_name = "options['velocity']"
+        velocity = pair(velocity_name, options["velocity"], what="(v, ω)")
+    else:
+        velocity_name, velocity = "initial_velocity", cfg.initial_velocity
+    # a start state must be valid (finite, within the physical bounds of dynamics.bounds)
+    check_start(pose, velocity, robot, pose_name=pose_name, velocity_name=velocity_name)
     return Episode(task, nominal, robot, dist, pose, velocity)

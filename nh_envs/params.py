@@ -31,7 +31,14 @@ import numpy as np
 
 from .validation import real, real_fields
 
-__all__ = ["RobotParams", "PRESETS", "get_robot", "stack_params", "BatchedRobotParams"]
+__all__ = [
+    "RobotParams",
+    "ROBOT_RANGES",
+    "PRESETS",
+    "get_robot",
+    "stack_params",
+    "BatchedRobotParams",
+]
 
 
 def _mass_eff(p: Any) -> Any:
@@ -48,6 +55,24 @@ def _inertia_eff(p: Any) -> Any:
     )
 
 
+#: the range of every numeric field of :class:`RobotParams` (closed intervals, SI units as in
+#: the field comments): physical enough for any wheeled robot, and narrow enough that no
+#: division or product of the dynamics overflows or divides by zero
+ROBOT_RANGES: dict[str, tuple[float, float]] = {
+    "mass": (1e-3, 1e6),
+    "inertia": (1e-6, 1e6),
+    "wheel_radius": (1e-3, 10.0),
+    "half_track": (1e-3, 100.0),
+    "torque_limit": (1e-6, 1e6),
+    "wheel_inertia": (0.0, 1e3),
+    "com_offset": (-10.0, 10.0),
+    "viscous_friction": (0.0, 1e6),
+    "coulomb_friction": (0.0, 1e6),
+    "coulomb_speed": (1e-6, 1e6),
+    "lookahead": (0.0, 100.0),
+}
+
+
 @dataclass(frozen=True, slots=True)
 class RobotParams:
     """Physical parameters of a differential-drive robot driven by wheel torques.
@@ -55,17 +80,23 @@ class RobotParams:
     Variants are built with ``dataclasses.replace`` (or :meth:`replace`), which re-validates.
     """
 
-    mass: float  # m, total mass, chassis + wheels [kg]
-    inertia: float  # I_G, yaw inertia about the centre of mass [kg m^2]
-    wheel_radius: float  # r [m]
-    half_track: float  # b, wheel to the axis of symmetry [m]
-    torque_limit: float  # per-wheel saturation |tau_i| <= torque_limit [N m]
-    wheel_inertia: float = 0.0  # I_w, spin inertia of one wheel (0 allowed) [kg m^2]
-    com_offset: float = 0.0  # a, centre of mass ahead of P0 (Fierro & Lewis's d) [m]
-    viscous_friction: float = 0.0  # c_v, per-wheel viscous shaft friction [N m s]
-    coulomb_friction: float = 0.0  # c_c, per-wheel Coulomb shaft friction [N m]
-    coulomb_speed: float = 0.1  # Omega_s, tanh smoothing speed of the Coulomb term [rad/s]
-    lookahead: float = 0.0  # l, output point ahead of P0 used by LAJD (2021)'s controller [m]
+    # every field is a finite real within the range stated after it (checked at construction,
+    # the error names the field): a robot out of these ranges is refused
+    mass: float  # m, total mass, chassis + wheels, in [1e-3, 1e6] [kg]
+    inertia: float  # I_G, yaw inertia about the centre of mass, in [1e-6, 1e6] [kg m^2]
+    wheel_radius: float  # r, in [1e-3, 10] [m]
+    half_track: float  # b, wheel to the axis of symmetry, in [1e-3, 100] [m]
+    torque_limit: float  # per-wheel saturation |tau_i| <= torque_limit, in [1e-6, 1e6] [N m]
+    wheel_inertia: float = 0.0  # I_w, spin inertia of one wheel (0 allowed), in [0, 1e3] [kg m^2]
+    com_offset: float = 0.0  # a, centre of mass ahead of P0 (Fierro & Lewis's d), in [-10, 10] [m]
+    viscous_friction: float = 0.0  # c_v, per-wheel viscous shaft friction, in [0, 1e6] [N m s]
+    coulomb_friction: float = 0.0  # c_c, per-wheel Coulomb shaft friction, in [0, 1e6] [N m]
+    coulomb_speed: float = (
+        0.1  # Omega_s, tanh smoothing speed of the Coulomb term, in [1e-6, 1e6] [rad/s]
+    )
+    lookahead: float = (
+        0.0  # l, output point ahead of P0 used by LAJD (2021)'s controller, in [0, 100] [m]
+    )
     name: str = field(default="custom", compare=False)  # preset name, for display only
     # derived, computed once in __post_init__ (read by the hot scalar path)
     mass_eff: float = field(init=False, repr=False, compare=False)  # M̄₁₁ [kg]
@@ -73,21 +104,8 @@ class RobotParams:
 
     def __post_init__(self) -> None:
         real_fields(self, skip=("name", "mass_eff", "inertia_eff"), optional=False)
-        rules = (
-            ("mass", self.mass > 0, "must be > 0"),
-            ("inertia", self.inertia > 0, "must be > 0 (yaw inertia about the centre of mass)"),
-            ("wheel_radius", self.wheel_radius > 0, "must be > 0"),
-            ("half_track", self.half_track > 0, "must be > 0"),
-            ("torque_limit", self.torque_limit > 0, "must be > 0"),
-            ("wheel_inertia", self.wheel_inertia >= 0, "must be >= 0"),
-            ("viscous_friction", self.viscous_friction >= 0, "must be >= 0"),
-            ("coulomb_friction", self.coulomb_friction >= 0, "must be >= 0"),
-            ("coulomb_speed", self.coulomb_speed > 0, "must be > 0"),
-            ("lookahead", self.lookahead >= 0, "must be >= 0"),
-        )
-        for name, ok, rule in rules:
-            if not ok:
-                raise ValueError(f"RobotParams.{name} {rule}, got {getattr(self, name)!r}")
+        for name, (lo, hi) in ROBOT_RANGES.items():
+            real(f"RobotParams.{name}", getattr(self, name), lo=lo, hi=hi)
         # derived quantities (docs/models.md, "Rigid model"; Fierro & Lewis (1997), eq. (11) at P0 with wheel inertia):
         # M̄ = diag(m + 2 I_w / r², I_G + m a² + 2 b² I_w / r²)
         object.__setattr__(self, "mass_eff", _mass_eff(self))

@@ -230,6 +230,78 @@ class EpisodeDraw:
         return self.plant, tuple(sorted(self.plant_options))
 
 
+def _within(key: str, rg: Range | None, lo: float, hi: float, what: str = "") -> None:
+    if rg is not None and not (lo <= rg[0] and rg[1] <= hi):
+        raise ValueError(f"randomize[{key!r}] must lie in [{lo:g}, {hi:g}]{what}, got {list(rg)!r}")
+
+
+def _check_draws(r: Randomization, config: EnvConfig) -> None:
+    """Refuse at construction ranges whose draws an episode would refuse at reset: every
+    range lies within the accepted values of what it draws (the plant's ε and grip, the robot
+    fields, the start offsets, the disturbance bound, the references' parameters)."""
+    from .config import MAX_START_OFFSET
+    from .dynamics.flexible.model import EPSILON_RANGE, GRIP_RANGE
+    from .references._common import LENGTH_RANGE, PERIOD_RANGE, SPEED_RANGE
+
+    _within("epsilon", r.epsilon, *EPSILON_RANGE)
+    _within("grip", r.grip, GRIP_RANGE[0], 1.0)
+    _within("init_position", r.init_position, 0.0, MAX_START_OFFSET)
+    _within("init_heading", r.init_heading, 0.0, MAX_START_OFFSET)
+    _within("speed", r.speed, *SPEED_RANGE, " m/s (the references' speeds)")
+    for key in ("radius", "scale", "extent"):
+        _within(key, getattr(r, key), *LENGTH_RANGE, " m")
+    _within("amplitude", r.amplitude, 0.0, LENGTH_RANGE[1], " m")
+    if r.reference is not None and r.speed is not None:  # a lemniscate's period follows
+        for family in ("lemniscate", "figure_eight"):
+            if family not in r.reference:
+                continue
+            default = 1.0 if family == "lemniscate" else 1.5
+            s_lo, s_hi = r.scale or (default, default)
+            lap = _unit_lap_length(family)
+            periods = (s_lo * lap / r.speed[1], s_hi * lap / r.speed[0])
+            if periods[0] < PERIOD_RANGE[0] or periods[1] > PERIOD_RANGE[1]:
+                raise ValueError(
+                    f"randomize['speed'] and ['scale'] give {family} lap times "
+                    f"{periods[0]:.3g}-{periods[1]:.3g} s outside [{PERIOD_RANGE[0]:g}, "
+                    f"{PERIOD_RANGE[1]:g}] s"
+                )
+    if r.disturbance is not None:
+        a = r.disturbance_amplitude
+        try:
+            DisturbanceSpec(
+                kind="noise", amplitude=(r.disturbance[1] * a[0], r.disturbance[1] * a[1])
+            )
+        except ValueError as exc:
+            raise ValueError(
+                f"randomize['disturbance'] x ['disturbance_amplitude']: {exc}"
+            ) from None
+    # the robot fields: each is the env's true value times a product of factors (or a drawn
+    # friction), so the two corners of the ranges hold its extremes
+    base = config.true_robot()
+    for corner in (0, 1):
+        factors: dict[str, float] = {}
+        for key in _FACTOR_KEYS:
+            rg = getattr(r, key)
+            if rg is not None:
+                factors[key] = rg[corner]
+        if r.payload is not None:
+            factors["mass"] = factors.get("mass", 1.0) * r.payload[corner]
+            factors["inertia"] = factors.get("inertia", 1.0) * r.payload[corner]
+        draw = EpisodeDraw(
+            task=TrackingTask(make_reference("line")),
+            factors=tuple(sorted(factors.items())),
+            friction=(
+                None if r.viscous_friction is None else r.viscous_friction[corner],
+                None if r.coulomb_friction is None else r.coulomb_friction[corner],
+            ),
+        )
+        try:
+            draw.true_robot(base)
+        except ValueError as exc:
+            which = "lower" if corner == 0 else "upper"
+            raise ValueError(f"randomize: the {which} ends of the ranges give {exc}") from None
+
+
 @functools.lru_cache(maxsize=8)
 def _unit_lap_length(family: str) -> float:
     """Lap length of a lemniscate family at scale 1 [m] (numerical, 4096 chords)."""
@@ -257,6 +329,7 @@ class Randomizer:
                 "randomize['epsilon'] / ['grip'] need the flexible plant: make the env with "
                 "plant='flexible' or add 'flexible' to randomize['plant']"
             )
+        _check_draws(r, config)
 
     @classmethod
     def from_kwarg(cls, value: Mapping[str, Any] | Randomization, config: EnvConfig) -> Randomizer:

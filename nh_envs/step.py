@@ -13,6 +13,14 @@ termination and the truncation are written once:
 
 The envs only assemble the columns into arrays, keep per-episode state and handle numerical
 failures and autoreset.
+
+Numerical failures (one contract for both envs). A step fails when the plant raises
+:data:`MATH_ERRORS` (the scalar path's ``math`` functions raise where numpy returns NaN or
+inf), when the new state is not valid (:meth:`Plant.is_valid
+<nh_envs.dynamics.plant.Plant.is_valid>`: finite and within the physical bounds of
+:mod:`nh_envs.dynamics.bounds`), or when the observation or the measurement vector would not be
+finite in float32 (:func:`representable`). The episode then ends (terminated) with
+``info["numerical_failure"] = True``, reward 0 and the last valid observation.
 """
 
 from __future__ import annotations
@@ -22,11 +30,27 @@ from collections.abc import Sequence
 from types import ModuleType
 from typing import Any, NamedTuple
 
+import numpy as np
+
 from .config import EnvConfig
+from .dynamics.bounds import FLOAT32_MAX
 from .dynamics.rigid import body_velocity
 from .tasks import Task, TaskOut, tracking_reward, wrap_angle
 
-__all__ = ["Snapshot", "observe_components", "observe", "outcome", "transition"]
+__all__ = [
+    "MATH_ERRORS",
+    "Snapshot",
+    "observe_components",
+    "observe",
+    "outcome",
+    "transition",
+    "representable",
+    "representable_rows",
+]
+
+#: what the dynamics raise on the scalar path where numpy would return NaN or inf: ``math``'s
+#: domain errors (``ValueError``), ``ZeroDivisionError`` and ``OverflowError``
+MATH_ERRORS = (ArithmeticError, ValueError)
 
 Errors = tuple[Any, Any, Any]  # (ρ [m], heading error [rad], speed error [m/s])
 
@@ -192,3 +216,23 @@ def transition(
         m,
     )
     return cols, reward, terminated, truncated, mvec, errors
+
+
+def representable(cols: Sequence[Any], mvec: Sequence[Any]) -> bool:
+    """Whether the observation columns and the measurement vector of one state are finite in
+    float32: ``Σ |cols| + Σ |mvec| ≤`` float32's largest value (which implies every entry is;
+    NaN fails). Plain sums over the floats: cheap on the single env's fast path."""
+    total = sum(map(abs, cols))
+    if mvec is not cols:
+        total += sum(map(abs, mvec))
+    return bool(total <= FLOAT32_MAX)
+
+
+def representable_rows(obs: np.ndarray, mvec: np.ndarray) -> np.ndarray:
+    """:func:`representable` per row of the ``(N, d)`` float64 observation and measurement
+    arrays (the vector env)."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        total = np.abs(obs).sum(axis=1)
+        if mvec is not obs:
+            total = total + np.abs(mvec).sum(axis=1)
+        return total <= FLOAT32_MAX

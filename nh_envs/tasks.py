@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from .references import Path, Reference, RefSample, TargetPose
+from .validation import pair, positive
 
 __all__ = [
     "wrap_angle",
@@ -55,10 +56,14 @@ __all__ = [
     "ParkingTask",
     "TASKS",
     "LOOKAHEAD_TIMES",
+    "MAX_PATH_SPEED",
 ]
 
 #: look-ahead horizons of the reference in the "task" observation [s]
 LOOKAHEAD_TIMES = (0.25, 0.5, 1.0)
+#: the fastest path-following speed ``path_speed`` [m/s] (10 x the nominal top speed of
+#: nh_envs.dynamics.bounds)
+MAX_PATH_SPEED = 100.0
 _TWO_PI = 2.0 * math.pi
 
 
@@ -284,13 +289,16 @@ class PathFollowingTask(Task):
     ) -> None:
         super().__init__(max_error)
         self.path = path
-        sp = np.asarray(speed, dtype=float).reshape(-1)
-        if sp.size == 1:
-            sp = np.repeat(sp, 2)
-        if sp.size != 2 or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
-            raise ValueError(f"path speed must be > 0 (a number or a pair), got {speed!r}")
-        self.v0, self.v1 = float(sp[0]), float(sp[1])
-        self.ramp = (self.v1 - self.v0) / float(duration)
+        self.v0, self.v1 = pair(
+            "path_speed",
+            speed,
+            broadcast=True,
+            lo=0.0,
+            lo_open=True,
+            hi=MAX_PATH_SPEED,
+            what=f"(v0, v1) in (0, {MAX_PATH_SPEED:g}] m/s",
+        )
+        self.ramp = (self.v1 - self.v0) / positive("duration", duration, unit="s")
 
     def start_pose(self) -> tuple[float, float, float]:
         p = self.path.sample_s(0.0, math)

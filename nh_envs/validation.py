@@ -35,6 +35,7 @@ __all__ = [
     "reals",
     "pair",
     "triple",
+    "real_array",
     "choice",
     "known_keys",
     "real_fields",
@@ -158,6 +159,47 @@ def triple(name: str, value: Any, **kw: Any) -> tuple[float, float, float]:
     """Three real numbers (see :func:`reals`)."""
     a, b, c = reals(name, value, 3, **kw)
     return a, b, c
+
+
+def real_array(
+    name: str, value: Any, shape: tuple[int, ...] | None = None, *, what: str = ""
+) -> np.ndarray:
+    """An array of finite real numbers of ``shape`` (any shape if None), as a float64 array.
+
+    Accepts numpy arrays of an integer or floating dtype, array-likes with ``__array__`` of
+    those, and (nested) lists or tuples whose entries are all real numbers (:func:`is_real`).
+    Bools, complex numbers, strings, ``None`` and object arrays are refused
+    (:class:`InvalidTypeError`); a wrong shape or a non-finite entry raises ``ValueError``.
+    ``what`` describes the entries in the message (e.g. ``"(τR, τL)"``).
+    """
+    w = f" {what}" if what else ""
+    kind = f"an array of real numbers{w}"
+    if isinstance(value, (list, tuple)):
+        try:
+            obj = np.asarray(value, dtype=object)
+        except (ValueError, TypeError):  # ragged beyond what numpy can hold as objects
+            raise InvalidTypeError(f"{name} must be {kind}, got {value!r}") from None
+        for x in obj.reshape(-1):
+            if not is_real(x):
+                raise InvalidTypeError(f"{name} must be {kind}, got an entry {x!r} in {value!r}")
+        arr = obj.astype(float)
+    elif isinstance(value, np.ndarray) or (
+        hasattr(value, "__array__") and not isinstance(value, (str, bytes, Mapping))
+    ):
+        arr = np.asarray(value)
+        if arr.dtype.kind not in "iuf":
+            raise InvalidTypeError(
+                f"{name} must be {kind} (not bool, complex, strings or objects), "
+                f"got dtype {arr.dtype}: {value!r}"
+            )
+        arr = arr.astype(float)
+    else:
+        raise InvalidTypeError(f"{name} must be {kind}, got {value!r}")
+    if shape is not None and arr.shape != tuple(shape):
+        raise ValueError(f"{name} must have shape {tuple(shape)}{w}, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return arr
 
 
 def choice(name: str, value: Any, options: Iterable[str]) -> str:

@@ -23,9 +23,11 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .dynamics.bounds import state_bounds
 from .env import NonholonomicEnv
 from .episode import Episode, new_episode
-from .step import Snapshot, observe, transition
+from .step import MATH_ERRORS, Snapshot, observe, representable_rows, transition
+from .validation import real_array
 
 __all__ = ["NonholonomicVectorEnv"]
 
@@ -115,6 +117,7 @@ class NonholonomicVectorEnv(VectorEnv):
         self._mem = np.zeros(n)
         self._episodes: list[Episode] = [None] * n  # type: ignore[list-item]
         self._last_obs = np.zeros((n, self._obs_dim), dtype=np.float32)
+        self._bounds = state_bounds(self._template.true_robot)
         self._reset_rows(np.arange(n), options)
         cols, mvec, errors = observe(
             self.task,
@@ -124,8 +127,11 @@ class NonholonomicVectorEnv(VectorEnv):
             (self._prev_action[:, 0], self._prev_action[:, 1]),
             np,
         )
-        obs, info = self._finish(cols, mvec, errors)
-        self._last_obs = obs
+        with np.errstate(all="ignore"):
+            obs64, mv = self._arrays(cols, mvec)
+            self._check_reset_rows(representable_rows(obs64, mv), np.ones(n, dtype=bool))
+        obs, info = self._finish(obs64, mv, errors)
+        self._last_obs, self._last_obs64, self._last_mv = obs, obs64, mv
         return obs.copy(), info
 
     def _reset_rows(self, rows: np.ndarray, options: dict[str, Any] | None = None) -> None:
@@ -154,13 +160,16 @@ class NonholonomicVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(actions, dtype=float)
         n = self.num_envs
-        if a.shape != (n, 2):
-            raise ValueError(f"actions must have shape ({n}, 2), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            bad = np.flatnonzero(~np.all(np.isfinite(a), axis=1)).tolist()
-            raise ValueError(f"actions must be finite; non-finite rows {bad}")
+        if isinstance(actions, np.ndarray) and actions.dtype.kind in "iuf":
+            a = np.asarray(actions, dtype=float)
+            if a.shape != (n, 2):
+                raise ValueError(f"actions must have shape ({n}, 2), got {a.shape}")
+            if not np.all(np.isfinite(a)):
+                bad = np.flatnonzero(~np.all(np.isfinite(a), axis=1)).tolist()
+                raise ValueError(f"actions must be finite; non-finite rows {bad}")
+        else:
+            a = real_array("actions", actions, (n, 2), what="(τR, τL fractions, one row per env)")
         a = np.clip(a, -1.0, 1.0)
         if self._looped:
             return self._step_looped(a)
@@ -184,12 +193,11 @@ class NonholonomicVectorEnv(VectorEnv):
             )
         else:
             dist = np.zeros((n, 2))
-        new_state, events = self.plant.step(self._state, torque, dist, robot, cfg.dt)
+        new_state, events, valid = self._step_plant(torque, dist)
         if "collision" in self.plant.event_names:
             self._collision = np.array(events["collision"], dtype=bool)
-        finite = self.plant.is_finite(new_state)
-        failed = active & ~finite
-        ok = active & finite
+        failed = active & ~valid
+        ok = active & valid
         pa = self._prev_action
         if ok.all():  # the common case: whole-array updates, no boolean indexing
             self._state = new_state
@@ -205,28 +213,90 @@ class NonholonomicVectorEnv(VectorEnv):
         if resetting.any():
             self._reset_rows(np.flatnonzero(resetting))
 
-        cols, rewards, lost, truncated, mvec, errors = transition(
-            self.task,
-            cfg,
-            robot,
-            self._snapshot(),
-            self._k,
-            (a[:, 0], a[:, 1]),
-            (pa[:, 0], pa[:, 1]),
-            (self._prev_action[:, 0], self._prev_action[:, 1]),
-            self._collision,
-            self._template.collision_terminates,
-            np,
-        )
-        obs, info = self._finish(cols, mvec, errors)
+        with np.errstate(all="ignore"):  # rows of a failed observation warn: they are flagged
+            cols, rewards, lost, truncated, mvec, errors = transition(
+                self.task,
+                cfg,
+                robot,
+                self._snapshot(),
+                self._k,
+                (a[:, 0], a[:, 1]),
+                (pa[:, 0], pa[:, 1]),
+                (self._prev_action[:, 0], self._prev_action[:, 1]),
+                self._collision,
+                self._template.collision_terminates,
+                np,
+            )
+            obs64, mv = self._arrays(cols, mvec)
+            rep = representable_rows(obs64, mv)
+        if not rep.all():
+            self._check_reset_rows(rep, resetting)
+            failed = failed | (ok & ~rep)
+            ok = ok & rep
+        if failed.any():  # the failed rows keep their last valid observation
+            obs64[failed] = self._last_obs64[failed]
+            mv[failed] = self._last_mv[failed]
+        obs, info = self._finish(obs64, mv, errors)
         rewards = np.where(ok, rewards, 0.0)
         terminated = (ok & lost) | failed
         truncated = active & ~terminated & truncated
-        obs[failed] = self._last_obs[failed]
         info["numerical_failure"] = failed
-        self._last_obs = obs
+        if failed.any():
+            info["position_error"][failed] = np.nan
+            info["heading_error"][failed] = np.nan
+        self._last_obs, self._last_obs64, self._last_mv = obs, obs64, mv
         self._autoreset = terminated | truncated
         return obs.copy(), rewards.astype(np.float64), terminated, truncated, info
+
+    def _step_plant(
+        self, torque: np.ndarray, dist: np.ndarray
+    ) -> tuple[np.ndarray, Any, np.ndarray]:
+        """The batched plant step, its events and the valid rows (:meth:`Plant.is_valid`).
+
+        NaN and inf of a diverging row are flagged, not warned about. If the batched step
+        raises :data:`~nh_envs.step.MATH_ERRORS` (a plant that runs Python floats per row),
+        the rows are stepped one by one and a row that raises is invalid, as in the single env.
+        """
+        cfg, robot = self.config, self._template.true_robot
+        with np.errstate(all="ignore"):
+            try:
+                new_state, events = self.plant.step(self._state, torque, dist, robot, cfg.dt)
+                raised = np.zeros(self.num_envs, dtype=bool)
+            except MATH_ERRORS:
+                new_state, events, raised = self._step_rows(torque, dist)
+            valid = self.plant.is_valid(new_state, robot, self._bounds) & ~raised
+        return new_state, events, valid
+
+    def _step_rows(
+        self, torque: np.ndarray, dist: np.ndarray
+    ) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+        cfg, robot = self.config, self._template.true_robot
+        n = self.num_envs
+        out = np.full_like(self._state, np.nan)
+        raised = np.zeros(n, dtype=bool)
+        events = {k: np.zeros(n, dtype=bool) for k in self.plant.event_names}
+        for i in range(n):
+            rows = slice(i, i + 1)
+            try:
+                row, ev = self.plant.step(
+                    self._state[rows], torque[rows], dist[rows], robot, cfg.dt
+                )
+            except MATH_ERRORS:
+                raised[i] = True
+                continue
+            out[i] = row[0]
+            for k in events:
+                events[k][i] = ev[k][0]
+        return out, events, raised
+
+    def _check_reset_rows(self, rep: np.ndarray, rows: np.ndarray) -> None:
+        """A start observation that float32 cannot hold is refused, as in the single env."""
+        bad = rows & ~rep
+        if bad.any():
+            raise ValueError(
+                "the start observation is not finite in float32 (check the reference's "
+                f"parameters and the start state) in sub-env(s) {np.flatnonzero(bad).tolist()}"
+            )
 
     def _snapshot(self) -> Snapshot:
         """The current true states as the step core's ``(N,)`` components."""
@@ -247,16 +317,19 @@ class NonholonomicVectorEnv(VectorEnv):
             noise,
         )
 
-    def _finish(
-        self, cols: list[Any], mvec: list[Any], errors: Any
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """The ``(N, d)`` observation and the batched info from the step core's columns."""
+    def _arrays(self, cols: list[Any], mvec: list[Any]) -> tuple[np.ndarray, np.ndarray]:
+        """The ``(N, d)`` float64 observation and measurement vector from the core's columns
+        (one array, the same object, in the "measurement" mode)."""
         n = self.num_envs
         mv = _columns(mvec, n)
-        if self.config.observation == "measurement":
-            obs = mv.astype(np.float32)
-        else:
-            obs = _columns(cols, n).astype(np.float32)
+        return (mv if self.config.observation == "measurement" else _columns(cols, n)), mv
+
+    def _finish(
+        self, obs64: np.ndarray, mv: np.ndarray, errors: Any
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """The ``(N, d)`` float32 observation and the batched info (see :meth:`_arrays`)."""
+        n = self.num_envs
+        obs = obs64.astype(np.float32)
         info: dict[str, Any] = {
             "measurement": self._template.measurement_layout.info(mv),
             "measurement_vector": mv.astype(np.float32),

@@ -34,6 +34,8 @@ from ..validation import boolean, choice, integer, known_keys, pair, positive
 __all__ = ["DisturbanceSpec", "Disturbance", "make_disturbance_spec"]
 
 _KINDS = ("none", "constant", "sinusoid", "noise")
+#: the bound of every amplitude [N, N m], frequency [rad/s] and phase [rad] of a disturbance
+_MAX = 1e6
 
 
 @dataclass(frozen=True, slots=True)
@@ -41,21 +43,22 @@ class DisturbanceSpec:
     """What disturbance to draw; JSON-able through :func:`make_disturbance_spec`."""
 
     kind: str = "none"
-    amplitude: tuple[float, float] = (0.0, 0.0)  # bound per channel (d_v [N], d_ω [N m])
-    frequency: tuple[float, float] = (1.0, 1.0)  # ω_j of the sinusoid [rad/s]
-    phase: tuple[float, float] = (0.0, 0.0)  # φ_j of the sinusoid [rad]
-    bandwidth: float = 5.0  # highest frequency of the noise [rad/s]
-    components: int = 8  # K, sinusoids in the noise
+    # bound per channel (d_v [N], d_ω [N m]), in [0, 1e6]
+    amplitude: tuple[float, float] = (0.0, 0.0)
+    frequency: tuple[float, float] = (1.0, 1.0)  # ω_j of the sinusoid, |ω_j| <= 1e6 [rad/s]
+    phase: tuple[float, float] = (0.0, 0.0)  # φ_j of the sinusoid, |φ_j| <= 1e6 [rad]
+    bandwidth: float = 5.0  # highest frequency of the noise, in (0, 1e6] [rad/s]
+    components: int = 8  # K, sinusoids in the noise, in [1, 1000]
     random_phase: bool = False  # sinusoid: draw φ_j per episode instead of using `phase`
 
     def __post_init__(self) -> None:
         choice("disturbance kind", self.kind, _KINDS)
         for name in ("amplitude", "frequency", "phase"):
-            value = pair(f"disturbance {name}", getattr(self, name), broadcast=True)
+            lo = 0.0 if name == "amplitude" else -_MAX
+            value = pair(f"disturbance {name}", getattr(self, name), broadcast=True, lo=lo, hi=_MAX)
             object.__setattr__(self, name, value)
-        pair("disturbance amplitude", self.amplitude, lo=0.0)
-        positive("disturbance bandwidth", self.bandwidth, unit="rad/s")
-        integer("disturbance components", self.components, lo=1)
+        positive("disturbance bandwidth", self.bandwidth, unit="rad/s", hi=_MAX)
+        integer("disturbance components", self.components, lo=1, hi=1000)
         boolean("disturbance random_phase", self.random_phase)
 
     @property

@@ -30,7 +30,12 @@ The contract
       :meth:`Plant._advance_scalar` (by default :meth:`Plant._advance` with N = 1).
     * ``n_substeps(robot) -> int``: the substep policy, ``fixed_substeps`` when the user set
       ``n_substeps=``.
-    * ``observe`` / ``observe_scalar`` / ``is_finite``: the measured quantities.
+    * ``observe`` / ``observe_scalar``: the measured quantities.
+    * ``is_valid(state, robot)`` / ``is_valid_scalar(s, robot, bounds)``: whether a state is
+      finite and within the physical bounds of :mod:`nh_envs.dynamics.bounds` (the envs end
+      the episode with ``numerical_failure`` on the first invalid state). The defaults read
+      :meth:`Plant.observe`; the rigid and the flexible plant check their components directly
+      (a few float comparisons on the single env's fast path).
 
     *Events* are discrete outcomes of a step, a mapping from the names in
     :attr:`Plant.event_names` to ``(N,)`` bool arrays (batched) or bools (scalar). A plant
@@ -53,9 +58,11 @@ import numpy as np
 
 from ..validation import integer
 from . import rigid
+from .bounds import StateBounds, state_bounds
 
 __all__ = [
     "NO_EVENTS",
+    "MAX_SUBSTEPS",
     "Events",
     "ScalarEvents",
     "Plant",
@@ -71,6 +78,8 @@ Events = Mapping[str, np.ndarray]
 ScalarEvents = Mapping[str, bool]
 #: the events of a plant that has none: one shared, read-only empty mapping
 NO_EVENTS: Mapping[str, Any] = MappingProxyType({})
+#: the most substeps per control period ``n_substeps=`` accepts (a step's cost is linear in it)
+MAX_SUBSTEPS = 10_000
 
 
 class Plant(ABC):
@@ -99,7 +108,7 @@ class Plant(ABC):
             )
         #: substeps per control period set by the user; None lets :meth:`n_substeps` choose
         self.fixed_substeps: int | None = (
-            None if n_substeps is None else integer("n_substeps", n_substeps, lo=1)
+            None if n_substeps is None else integer("n_substeps", n_substeps, lo=1, hi=MAX_SUBSTEPS)
         )
         self.config = {**self.options, **options}
 
@@ -143,8 +152,27 @@ class Plant(ABC):
         ``slip (N,3)`` = (w, sR, sL) slip velocities [m/s] (zero on the rigid plant)."""
 
     def is_finite(self, state: np.ndarray) -> np.ndarray:
-        """Rows whose state is finite (a numerical failure ends the episode)."""
+        """Rows whose state is finite (see :meth:`is_valid`, which also bounds it)."""
         return np.all(np.isfinite(state), axis=-1)
+
+    def is_valid(
+        self, state: np.ndarray, robot: Any, bounds: StateBounds | None = None
+    ) -> np.ndarray:
+        """Rows of ``(N, state_dim)`` that are finite and within ``bounds`` (by default
+        :func:`~nh_envs.dynamics.bounds.state_bounds` of ``robot``): a numerical failure ends
+        the episode at the first invalid row. Default: the position and :meth:`observe`'s
+        velocity, wheel speeds and lateral slip."""
+        b = state_bounds(robot) if bounds is None else bounds
+        state = np.asarray(state, dtype=float)
+        with np.errstate(all="ignore"):
+            obs = self.observe(state, robot)
+            vel, wheels, slip = obs["velocity"], obs["wheel_speeds"], obs["slip"]
+            ok = np.all(np.isfinite(state), axis=-1)
+            ok &= (np.abs(state[:, 0]) <= b.position) & (np.abs(state[:, 1]) <= b.position)
+            ok &= (np.abs(vel[:, 0]) <= b.speed) & (np.abs(vel[:, 1]) <= b.yaw_rate)
+            ok &= np.all(np.abs(wheels) <= np.asarray(b.wheel_speed)[..., None], axis=-1)
+            ok &= np.abs(slip[:, 0]) <= b.speed
+        return ok
 
     # -- scalar fast path (single env) --------------------------------------------
     def step_scalar(
@@ -185,6 +213,23 @@ class Plant(ABC):
         """``(v, ω, ΩR, ΩL, slip_w, slip_R, slip_L)`` for one state tuple."""
         obs = self.observe(np.array([s]), robot)
         return (*obs["velocity"][0], *obs["wheel_speeds"][0], *obs["slip"][0])
+
+    def is_valid_scalar(self, s: tuple[float, ...], robot: Any, bounds: StateBounds) -> bool:
+        """:meth:`is_valid` for one state tuple (``bounds``: the robot's, computed once per
+        episode). Default: the same rule on :meth:`observe_scalar`."""
+        if not all(map(math.isfinite, s)):
+            return False
+        v, w, om_r, om_l, slip_w = self.observe_scalar(s, robot)[:5]
+        b = bounds
+        return bool(
+            abs(s[0]) <= b.position
+            and abs(s[1]) <= b.position
+            and abs(v) <= b.speed
+            and abs(w) <= b.yaw_rate
+            and abs(om_r) <= b.wheel_speed
+            and abs(om_l) <= b.wheel_speed
+            and abs(slip_w) <= b.speed
+        )
 
 
 class RigidPlant(Plant):
@@ -251,6 +296,34 @@ class RigidPlant(Plant):
         v, w = s[rigid.V], s[rigid.W]
         om_r, om_l = rigid.wheel_speeds(v, w, robot)
         return (v, w, om_r, om_l, 0.0, 0.0, 0.0)
+
+    def is_valid(
+        self, state: np.ndarray, robot: Any, bounds: StateBounds | None = None
+    ) -> np.ndarray:
+        """Finite, ``|x|, |y|`` within the position bound, ``|v|`` and ``|ω|`` within theirs
+        (the wheel speeds follow from ``v, ω``: checked by these two)."""
+        b = state_bounds(robot) if bounds is None else bounds
+        s = np.asarray(state, dtype=float)
+        with np.errstate(invalid="ignore"):
+            ok = np.isfinite(s[:, rigid.TH]) & np.isfinite(s[:, rigid.PHR])
+            ok &= np.isfinite(s[:, rigid.PHL])
+            ok &= (np.abs(s[:, rigid.X]) <= b.position) & (np.abs(s[:, rigid.Y]) <= b.position)
+            ok &= (np.abs(s[:, rigid.V]) <= b.speed) & (np.abs(s[:, rigid.W]) <= b.yaw_rate)
+        return ok
+
+    def is_valid_scalar(self, s: tuple[float, ...], robot: Any, bounds: StateBounds) -> bool:
+        # abs(nan) <= bound is False: the comparisons also reject NaN and inf
+        x, y, th, phr, phl, v, w = s
+        pos = bounds.position
+        return (
+            abs(x) <= pos
+            and abs(y) <= pos
+            and abs(v) <= bounds.speed
+            and abs(w) <= bounds.yaw_rate
+            and math.isfinite(th)
+            and math.isfinite(phr)
+            and math.isfinite(phl)
+        )
 
 
 def _lazy(module: str, cls: str) -> Callable[..., Plant]:

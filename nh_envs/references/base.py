@@ -26,6 +26,12 @@ from .sample import RefSample, flat_output_sample
 
 __all__ = ["Reference", "CurveReference"]
 
+#: samples per chunk of the feasibility check (a few MB of temporaries)
+_CHUNK = 65_536
+#: the longest horizon and the most samples the feasibility check takes [s], [-]
+_MAX_HORIZON = 1e6
+_MAX_SAMPLES = 10**8
+
 
 def _rng(seed: int | np.random.Generator | None) -> np.random.Generator:
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
@@ -85,21 +91,34 @@ class Reference(abc.ABC):
         """
         p = get_robot(robot)
         horizon = duration if duration is not None else (self.duration or _DEFAULT_HORIZON)
-        horizon = positive("feasibility.duration", horizon)
+        horizon = positive("feasibility.duration", horizon, hi=_MAX_HORIZON)
         dt = positive("feasibility.dt", dt)
-        t = np.arange(0.0, horizon + 0.5 * dt, dt)
-        with np.errstate(all="ignore"):
-            s = self.sample(t, np)
-            v = np.broadcast_to(np.asarray(s.v, dtype=float), t.shape)
-            w = np.broadcast_to(np.asarray(s.omega, dtype=float), t.shape)
-            vd = np.broadcast_to(np.asarray(s.dv, dtype=float), t.shape)
-            wd = np.broadcast_to(np.asarray(s.domega, dtype=float), t.shape)
-            tau_r, tau_l = inverse_dynamics(v, w, vd, wd, p, m=np)
-            tau = np.maximum(np.abs(tau_r), np.abs(tau_l))
-        finite = bool(np.all(np.isfinite(v) & np.isfinite(w) & np.isfinite(tau)))
-        vmax = float(np.max(np.abs(v))) if finite else math.inf
-        wmax = float(np.max(np.abs(w))) if finite else math.inf
-        tmax = float(np.max(tau)) if finite else math.inf
+        n = math.ceil((horizon + 0.5 * dt) / dt)  # the length of np.arange(0, horizon + dt/2, dt)
+        if n > _MAX_SAMPLES:
+            raise ValueError(
+                f"feasibility samples {horizon:g} s every {dt:g} s: {n} samples, above "
+                f"{_MAX_SAMPLES}; use a larger dt"
+            )
+        finite, vmax, wmax, tmax = True, 0.0, 0.0, 0.0
+        # the grid of np.arange(0, horizon + dt/2, dt), in chunks: bounded memory at any horizon
+        for start in range(0, n, _CHUNK):
+            t = np.arange(start, min(start + _CHUNK, n), dtype=float) * dt
+            with np.errstate(all="ignore"):
+                s = self.sample(t, np)
+                v = np.broadcast_to(np.asarray(s.v, dtype=float), t.shape)
+                w = np.broadcast_to(np.asarray(s.omega, dtype=float), t.shape)
+                vd = np.broadcast_to(np.asarray(s.dv, dtype=float), t.shape)
+                wd = np.broadcast_to(np.asarray(s.domega, dtype=float), t.shape)
+                tau_r, tau_l = inverse_dynamics(v, w, vd, wd, p, m=np)
+                tau = np.maximum(np.abs(tau_r), np.abs(tau_l))
+            if not np.all(np.isfinite(v) & np.isfinite(w) & np.isfinite(tau)):
+                finite = False
+                break
+            vmax = max(vmax, float(np.max(np.abs(v))))
+            wmax = max(wmax, float(np.max(np.abs(w))))
+            tmax = max(tmax, float(np.max(tau)))
+        if not finite:
+            vmax = wmax = tmax = math.inf
         lim = float(p.torque_limit)
         if not finite:
             ok, msg = False, "reference velocities or torques are not finite"

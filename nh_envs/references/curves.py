@@ -16,8 +16,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..validation import boolean, nonneg, pair, positive, real
-from ._common import _TWO_PI, _set
+from ..validation import boolean, nonneg, pair, real
+from ._common import _TWO_PI, ANGLE_BOUND, COORD_BOUND, LENGTH_RANGE, SPEED_RANGE, _set
 from .base import CurveReference
 
 __all__ = ["Circle", "Line", "VerticalLine", "Sine"]
@@ -43,11 +43,15 @@ class Circle(CurveReference):
     _w: float = field(default=0.0, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        _set(self, "radius", positive("Circle.radius", self.radius))
-        _set(self, "speed", positive("Circle.speed", self.speed))
-        _set(self, "centre", pair("Circle.centre", self.centre))
+        _set(
+            self,
+            "radius",
+            real("Circle.radius", self.radius, lo=LENGTH_RANGE[0], hi=LENGTH_RANGE[1]),
+        )
+        _set(self, "speed", real("Circle.speed", self.speed, lo=SPEED_RANGE[0], hi=SPEED_RANGE[1]))
+        _set(self, "centre", pair("Circle.centre", self.centre, lo=-COORD_BOUND, hi=COORD_BOUND))
         _set(self, "ccw", boolean("Circle.ccw", self.ccw))
-        _set(self, "phase", real("Circle.phase", self.phase))
+        _set(self, "phase", real("Circle.phase", self.phase, lo=-ANGLE_BOUND, hi=ANGLE_BOUND))
         _set(self, "reverse", boolean("Circle.reverse", self.reverse))
         _set(self, "_w", (1.0 if self.ccw else -1.0) * self.speed / self.radius)
 
@@ -108,9 +112,9 @@ class Line(CurveReference):
     _vy: float = field(default=0.0, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        _set(self, "start", pair("Line.start", self.start))
-        _set(self, "heading", real("Line.heading", self.heading))
-        _set(self, "speed", positive("Line.speed", self.speed))
+        _set(self, "start", pair("Line.start", self.start, lo=-COORD_BOUND, hi=COORD_BOUND))
+        _set(self, "heading", real("Line.heading", self.heading, lo=-ANGLE_BOUND, hi=ANGLE_BOUND))
+        _set(self, "speed", real("Line.speed", self.speed, lo=SPEED_RANGE[0], hi=SPEED_RANGE[1]))
         _set(self, "reverse", boolean("Line.reverse", self.reverse))
         _set(self, "_vx", self.speed * math.cos(self.heading))
         _set(self, "_vy", self.speed * math.sin(self.heading))
@@ -155,8 +159,12 @@ class VerticalLine(CurveReference):
     reverse: bool = False
 
     def __post_init__(self) -> None:
-        _set(self, "x0", real("VerticalLine.x0", self.x0))
-        _set(self, "speed", positive("VerticalLine.speed", self.speed))
+        _set(self, "x0", real("VerticalLine.x0", self.x0, lo=-COORD_BOUND, hi=COORD_BOUND))
+        _set(
+            self,
+            "speed",
+            real("VerticalLine.speed", self.speed, lo=SPEED_RANGE[0], hi=SPEED_RANGE[1]),
+        )
         _set(self, "reverse", boolean("VerticalLine.reverse", self.reverse))
 
     def position(self, t: Any, m: ModuleType = math) -> tuple[Any, Any]:
@@ -194,11 +202,15 @@ class Sine(CurveReference):
     _sh: float = field(default=0.0, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        _set(self, "amplitude", nonneg("Sine.amplitude", self.amplitude))
-        _set(self, "wavelength", positive("Sine.wavelength", self.wavelength))
-        _set(self, "speed", positive("Sine.speed", self.speed))
-        _set(self, "start", pair("Sine.start", self.start))
-        _set(self, "heading", real("Sine.heading", self.heading))
+        _set(self, "amplitude", nonneg("Sine.amplitude", self.amplitude, hi=LENGTH_RANGE[1]))
+        _set(
+            self,
+            "wavelength",
+            real("Sine.wavelength", self.wavelength, lo=LENGTH_RANGE[0], hi=LENGTH_RANGE[1]),
+        )
+        _set(self, "speed", real("Sine.speed", self.speed, lo=SPEED_RANGE[0], hi=SPEED_RANGE[1]))
+        _set(self, "start", pair("Sine.start", self.start, lo=-COORD_BOUND, hi=COORD_BOUND))
+        _set(self, "heading", real("Sine.heading", self.heading, lo=-ANGLE_BOUND, hi=ANGLE_BOUND))
         _set(self, "reverse", boolean("Sine.reverse", self.reverse))
         _set(self, "_om", _TWO_PI * self.speed / self.wavelength)
         _set(self, "_ch", math.cos(self.heading))

@@ -15,8 +15,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..validation import boolean, pair, positive
-from ._common import _TWO_PI, _set
+from ..validation import boolean, pair, real
+from ._common import _TWO_PI, COORD_BOUND, LENGTH_RANGE, PERIOD_RANGE, _set
 from .base import CurveReference
 
 __all__ = ["Lemniscate", "FigureEight"]
@@ -59,9 +59,19 @@ class Lemniscate(CurveReference):
     _hint: float = field(default=0.0, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        _set(self, "scale", positive("Lemniscate.scale", self.scale))
-        _set(self, "period", positive("Lemniscate.period", self.period))
-        _set(self, "centre", pair("Lemniscate.centre", self.centre))
+        _set(
+            self,
+            "scale",
+            real("Lemniscate.scale", self.scale, lo=LENGTH_RANGE[0], hi=LENGTH_RANGE[1]),
+        )
+        _set(
+            self,
+            "period",
+            real("Lemniscate.period", self.period, lo=PERIOD_RANGE[0], hi=PERIOD_RANGE[1]),
+        )
+        _set(
+            self, "centre", pair("Lemniscate.centre", self.centre, lo=-COORD_BOUND, hi=COORD_BOUND)
+        )
         _set(self, "reverse", boolean("Lemniscate.reverse", self.reverse))
         _set(self, "_w", _TWO_PI / self.period)
         _set(self, "_hint", _constant_hint(self, self.period))
@@ -125,10 +135,20 @@ class FigureEight(CurveReference):
     _hint: float = field(default=0.0, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        _set(self, "scale", positive("FigureEight.scale", self.scale))
-        _set(self, "period", positive("FigureEight.period", self.period))
-        _set(self, "centre", pair("FigureEight.centre", self.centre))
-        _set(self, "aspect", positive("FigureEight.aspect", self.aspect))
+        _set(
+            self,
+            "scale",
+            real("FigureEight.scale", self.scale, lo=LENGTH_RANGE[0], hi=LENGTH_RANGE[1]),
+        )
+        _set(
+            self,
+            "period",
+            real("FigureEight.period", self.period, lo=PERIOD_RANGE[0], hi=PERIOD_RANGE[1]),
+        )
+        _set(
+            self, "centre", pair("FigureEight.centre", self.centre, lo=-COORD_BOUND, hi=COORD_BOUND)
+        )
+        _set(self, "aspect", real("FigureEight.aspect", self.aspect, lo=1e-3, hi=1e3))
         _set(self, "reverse", boolean("FigureEight.reverse", self.reverse))
         _set(self, "_w", _TWO_PI / self.period)
         _set(self, "_hint", _constant_hint(self, self.period))

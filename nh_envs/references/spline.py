@@ -16,8 +16,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..validation import boolean, integer, positive
-from ._common import _TWO_PI, _set
+from ..validation import boolean, integer, real
+from ._common import _TWO_PI, LENGTH_RANGE, SPEED_RANGE, _set
 from .base import CurveReference
 
 __all__ = ["RandomSpline", "bspline_basis_matrix"]
@@ -103,11 +103,23 @@ class RandomSpline(CurveReference):
 
     def __post_init__(self) -> None:
         _set(self, "seed", integer("RandomSpline.seed", self.seed, lo=0))
-        _set(self, "n_points", integer("RandomSpline.n_points", self.n_points, lo=6))
-        _set(self, "extent", positive("RandomSpline.extent", self.extent))
-        _set(self, "speed", positive("RandomSpline.speed", self.speed))
-        _set(self, "max_curvature", positive("RandomSpline.max_curvature", self.max_curvature))
-        _set(self, "duration", positive("RandomSpline.duration", self.duration))
+        _set(self, "n_points", integer("RandomSpline.n_points", self.n_points, lo=6, hi=1000))
+        _set(
+            self,
+            "extent",
+            real("RandomSpline.extent", self.extent, lo=LENGTH_RANGE[0], hi=LENGTH_RANGE[1]),
+        )
+        _set(
+            self,
+            "speed",
+            real("RandomSpline.speed", self.speed, lo=SPEED_RANGE[0], hi=SPEED_RANGE[1]),
+        )
+        _set(
+            self,
+            "max_curvature",
+            real("RandomSpline.max_curvature", self.max_curvature, lo=1e-3, hi=1e3),
+        )
+        _set(self, "duration", real("RandomSpline.duration", self.duration, lo=1e-2, hi=1e7))
         _set(self, "reverse", boolean("RandomSpline.reverse", self.reverse))
         self._build()
 

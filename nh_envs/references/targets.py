@@ -15,7 +15,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..validation import real
-from ._common import _set
+from ._common import ANGLE_BOUND, COORD_BOUND, _set
 from .base import Reference
 from .sample import RefSample
 
@@ -36,7 +36,8 @@ class TargetPose(Reference):
 
     def __post_init__(self) -> None:
         for k in ("x", "y", "theta"):
-            _set(self, k, real(f"TargetPose.{k}", getattr(self, k)))
+            bound = ANGLE_BOUND if k == "theta" else COORD_BOUND
+            _set(self, k, real(f"TargetPose.{k}", getattr(self, k), lo=-bound, hi=bound))
 
     def sample(self, t: Any, m: ModuleType = math) -> RefSample:
         z = 0.0 * t

@@ -58,7 +58,7 @@ from typing import Any, cast
 
 import numpy as np
 
-from ...validation import nonneg, positive
+from ...validation import real
 from .. import rigid
 
 __all__ = [
@@ -76,6 +76,8 @@ __all__ = [
     "D0",
     "G0",
     "FlexibleParams",
+    "EPSILON_RANGE",
+    "GRIP_RANGE",
     "any_nonzero",
     "massless_indicator",
     "wheel_centre_speeds",
@@ -101,26 +103,46 @@ D0 = 1.0
 G0 = 1.0
 
 
+#: the range of a non-zero ε (``FlexibleParams.epsilon``: 0, or within it) [-]
+EPSILON_RANGE = (1e-8, 1.0)
+#: the range of the grip coefficient µ_f (``FlexibleParams.grip``) [-]
+GRIP_RANGE = (1e-3, 10.0)
+
+
 @dataclass(frozen=True, slots=True)
 class FlexibleParams:
-    """Contact parameters of the flexible plant (validated).
+    """Contact parameters of the flexible plant (validated; the ranges keep every division and
+    square of the step finite: no ``ZeroDivisionError`` or ``OverflowError`` at any accepted
+    value).
 
     δ = 0.01 m/s is *chosen*: it reproduces the standstill relaxation time of docs/models.md
     (≈ 70 ns at ε = 3e-5 on the P3-DX) while changing the creep force by < 0.01 % above
     0.1 m/s.
     """
 
-    epsilon: float = 3e-5  # ε = 1/G = 1/D with D0 = G0 = 1 N (LAJD (2021), §2) [1/N · N]
-    grip: float | None = None  # µ_f, the friction circle's coefficient; None: off [-]
-    delta: float = 0.01  # δ, regularisation of the wheel-centre speed [m/s]
-    g: float = 9.81  # gravity, for the normal loads N_i = m g / 2 [m/s²]
+    epsilon: float = (
+        3e-5  # ε = 1/G = 1/D with D0 = G0 = 1 N (LAJD (2021), §2): 0 or in [1e-8, 1] [-]
+    )
+    grip: float | None = (
+        None  # µ_f, the friction circle's coefficient, in [1e-3, 10]; None: off [-]
+    )
+    delta: float = 0.01  # δ, regularisation of the wheel-centre speed, in [1e-6, 1] [m/s]
+    g: float = 9.81  # gravity, for the normal loads N_i = m g / 2, in [0.01, 1000] [m/s²]
 
     def __post_init__(self) -> None:
-        nonneg("FlexibleParams.epsilon", self.epsilon)
-        positive("FlexibleParams.delta", self.delta, unit="m/s")
-        positive("FlexibleParams.g", self.g, unit="m/s²")
+        eps = real("FlexibleParams.epsilon", self.epsilon)
+        if eps != 0.0 and not EPSILON_RANGE[0] <= eps <= EPSILON_RANGE[1]:
+            raise ValueError(
+                f"FlexibleParams.epsilon (epsilon) must be 0 (the rigid limit) or in "
+                f"[{EPSILON_RANGE[0]:g}, {EPSILON_RANGE[1]:g}], got {self.epsilon!r}"
+            )
+        s = object.__setattr__
+        s(self, "epsilon", eps)
+        s(self, "delta", real("FlexibleParams.delta", self.delta, lo=1e-6, hi=1.0, unit="m/s"))
+        s(self, "g", real("FlexibleParams.g", self.g, lo=0.01, hi=1000.0, unit="m/s²"))
         if self.grip is not None:
-            positive("FlexibleParams.grip", self.grip)
+            lo, hi = GRIP_RANGE
+            s(self, "grip", real("FlexibleParams.grip (grip)", self.grip, lo=lo, hi=hi))
             if self.epsilon == 0:
                 raise ValueError(
                     "FlexibleParams.grip needs epsilon > 0 (the rigid limit has no slip to "

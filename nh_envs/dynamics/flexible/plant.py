@@ -18,9 +18,25 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..bounds import StateBounds, state_bounds
 from ..plant import NO_EVENTS, Events, Plant, ScalarEvents
 from .imex import advance, step_components
-from .model import OM, OML, OMR, STATE_DIM, WLAT, FlexibleParams, U, initial_state, slip_velocities
+from .model import (
+    OM,
+    OML,
+    OMR,
+    PHL,
+    PHR,
+    STATE_DIM,
+    TH,
+    WLAT,
+    FlexibleParams,
+    U,
+    X,
+    Y,
+    initial_state,
+    slip_velocities,
+)
 
 __all__ = ["FlexiblePlant"]
 
@@ -46,9 +62,7 @@ class FlexiblePlant(Plant):
     def __init__(self, n_substeps: int | None = None, **options: Any) -> None:
         super().__init__(n_substeps, **options)
         self.params = FlexibleParams(
-            epsilon=float(self.config["epsilon"]),
-            grip=None if self.config["grip"] is None else float(self.config["grip"]),
-            delta=float(self.config["delta"]),
+            epsilon=self.config["epsilon"], grip=self.config["grip"], delta=self.config["delta"]
         )
 
     def n_substeps(self, robot: Any) -> int:
@@ -98,3 +112,35 @@ class FlexiblePlant(Plant):
         u, w, om, om_r, om_l = s[U], s[WLAT], s[OM], s[OMR], s[OML]
         _, s_r, s_l = slip_velocities(u, w, om, om_r, om_l, robot)
         return (u, om, om_r, om_l, w, s_r, s_l)
+
+    def is_valid(
+        self, state: np.ndarray, robot: Any, bounds: StateBounds | None = None
+    ) -> np.ndarray:
+        """Finite, and ``x, y``; ``u, w``; ``ω``; ``ΩR, ΩL`` within their bounds."""
+        b = state_bounds(robot) if bounds is None else bounds
+        s = np.asarray(state, dtype=float)
+        a = np.abs
+        with np.errstate(invalid="ignore"):
+            ok = np.isfinite(s[:, TH]) & np.isfinite(s[:, PHR]) & np.isfinite(s[:, PHL])
+            ok &= (a(s[:, X]) <= b.position) & (a(s[:, Y]) <= b.position)
+            ok &= (a(s[:, U]) <= b.speed) & (a(s[:, WLAT]) <= b.speed)
+            ok &= a(s[:, OM]) <= b.yaw_rate
+            ok &= (a(s[:, OMR]) <= b.wheel_speed) & (a(s[:, OML]) <= b.wheel_speed)
+        return ok
+
+    def is_valid_scalar(self, s: tuple[float, ...], robot: Any, bounds: StateBounds) -> bool:
+        # abs(nan) <= bound is False: the comparisons also reject NaN and inf
+        x, y, th, phr, phl, u, w, om, om_r, om_l = s
+        pos, speed, wheel = bounds.position, bounds.speed, bounds.wheel_speed
+        return (
+            abs(x) <= pos
+            and abs(y) <= pos
+            and abs(u) <= speed
+            and abs(w) <= speed
+            and abs(om) <= bounds.yaw_rate
+            and abs(om_r) <= wheel
+            and abs(om_l) <= wheel
+            and math.isfinite(th)
+            and math.isfinite(phr)
+            and math.isfinite(phl)
+        )
