@@ -11,6 +11,7 @@ order, the names and the slices, so the single env (a list of floats) and the ve
 from __future__ import annotations
 
 from collections.abc import Sequence
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -65,12 +66,19 @@ _SLIP = ("slip", 20, 23)
 class MeasurementLayout:
     """The measurement vector of one task: its names and the nested ``info`` dict."""
 
-    __slots__ = ("extras", "names", "size")
+    __slots__ = ("_getters", "_ref_getters", "_tail_getters", "extras", "names", "size")
 
     def __init__(self, extras: Sequence[str] = ()) -> None:
         self.extras: tuple[str, ...] = tuple(extras)
         self.names: tuple[str, ...] = (*MEASUREMENT_NAMES, *self.extras)
         self.size = len(self.names)
+        # the single env's path: one itemgetter per key (a float, or a tuple of floats), in
+        # the order of _build (the groups, the reference, the slip, the extras)
+        base = len(MEASUREMENT_NAMES)
+        tail = [_SLIP, *((n, base + j, base + j + 1) for j, n in enumerate(self.extras))]
+        self._getters = tuple((key, itemgetter(*range(a, b))) for key, a, b in _GROUPS)
+        self._ref_getters = tuple((key, itemgetter(*range(a, b))) for key, a, b in _REFERENCE)
+        self._tail_getters = tuple((key, itemgetter(*range(a, b))) for key, a, b in tail)
 
     def info(self, values: Any) -> dict[str, Any]:
         """``info["measurement"]`` from one vector (a sequence of floats: scalars and tuples)
@@ -78,7 +86,11 @@ class MeasurementLayout:
         if isinstance(values, np.ndarray) and values.ndim == 2:
             return self._build(values, lambda a, b: values[:, a] if b == a + 1 else values[:, a:b])
         v = values
-        return self._build(v, lambda a, b: v[a] if b == a + 1 else tuple(v[a:b]))
+        out: dict[str, Any] = {key: get(v) for key, get in self._getters}
+        out["reference"] = {key: get(v) for key, get in self._ref_getters}
+        for key, get in self._tail_getters:
+            out[key] = get(v)
+        return out
 
     def _build(self, values: Any, get: Any) -> dict[str, Any]:
         out: dict[str, Any] = {key: get(a, b) for key, a, b in _GROUPS}

@@ -220,19 +220,18 @@ def transition(
 
 def representable(cols: Sequence[Any], mvec: Sequence[Any]) -> bool:
     """Whether the observation columns and the measurement vector of one state are finite in
-    float32: ``Σ |cols| + Σ |mvec| ≤`` float32's largest value (which implies every entry is;
-    NaN fails). Plain sums over the floats: cheap on the single env's fast path."""
-    total = sum(map(abs, cols))
-    if mvec is not cols:
-        total += sum(map(abs, mvec))
-    return bool(total <= FLOAT32_MAX)
+    float32: the Euclidean norm of both together is at most float32's largest value (which
+    implies every entry is; NaN and inf fail). One ``math.hypot`` over the floats (scaled, it
+    never overflows itself): cheap on the single env's fast path."""
+    norm = math.hypot(*cols, *mvec) if mvec is not cols else math.hypot(*cols)
+    return norm <= FLOAT32_MAX
 
 
 def representable_rows(obs: np.ndarray, mvec: np.ndarray) -> np.ndarray:
     """:func:`representable` per row of the ``(N, d)`` float64 observation and measurement
-    arrays (the vector env)."""
+    arrays (the vector env; ``np.hypot.reduce`` is scaled like ``math.hypot``)."""
     with np.errstate(invalid="ignore", over="ignore"):
-        total = np.abs(obs).sum(axis=1)
+        norm = np.hypot.reduce(obs, axis=1)
         if mvec is not obs:
-            total = total + np.abs(mvec).sum(axis=1)
-        return total <= FLOAT32_MAX
+            norm = np.hypot(norm, np.hypot.reduce(mvec, axis=1))
+        return norm <= FLOAT32_MAX
