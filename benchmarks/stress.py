@@ -164,9 +164,11 @@ def run_vector(kw: dict, steps: int, seed: int) -> Counts:
     return c
 
 
-def configs(
-    plant_names: tuple[str, ...],
-) -> list[tuple[str, str, float, tuple[float, float] | None]]:
+Config = tuple[str, str, float, "tuple[float, float] | None"]
+
+
+def configs(plant_names: tuple[str, ...]) -> list[Config]:
+    """Every ``(plant, robot, dt, friction)`` of the plants."""
     return list(itertools.product(plant_names, sorted(PRESETS), DTS, FRICTIONS))
 
 
@@ -175,11 +177,13 @@ def stress(
     seed: int = 0,
     plant_names: tuple[str, ...] | None = None,
     log: Callable[[str], None] | None = None,
+    grid: list[Config] | None = None,
 ) -> dict[tuple[str, str], Counts]:
-    """Run about ``steps`` steps spread evenly over every configuration, half in the single
+    """Run about ``steps`` steps spread evenly over every configuration ``(plant, robot, dt,
+    friction)`` of ``grid`` (default: every plant, preset, dt and friction), half in the single
     env and half in the vector env; returns the counts per ``(plant, mode)``."""
-    names = plants() if plant_names is None else plant_names
-    grid = configs(names)
+    if grid is None:
+        grid = configs(plants() if plant_names is None else plant_names)
     per = max(1, steps // (2 * len(grid)))  # steps per configuration and mode
     out: dict[tuple[str, str], Counts] = {}
     with warnings.catch_warnings():

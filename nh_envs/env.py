@@ -41,8 +41,10 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
     ``path_following`` of a geometric path at a speed profile, and ``parking`` at a target pose
     (:mod:`nh_envs.tasks` documents the errors and the reward).
 
-    **Action**: ``Box(-1, 1, (2,))``, the fraction of each wheel's torque limit ``(τR, τL)/τ_max``.
-    Out-of-range actions are clipped; a non-finite action raises ``ValueError``.
+    **Action**: ``Box(-1, 1, (2,))``, the fraction of each wheel's torque limit ``(τR, τL)/τ_max``:
+    an array-like of two real numbers (bools, complex numbers, strings, objects and other shapes
+    raise an error naming ``action``). Out-of-range entries are clipped; a non-finite one
+    raises ``ValueError``.
 
     **Observation** (``observation=``):
 
@@ -62,9 +64,15 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
     (true state, for metrics), ``numerical_failure``,
     and ``collision`` (pymunk plant).
 
-    **Episode**: truncated at ``duration`` (``dt`` × steps); terminated when the robot loses the
-    reference (``max_error``), on a numerical failure (``info["numerical_failure"]``; the last
-    finite observation is returned, never NaN) or a collision that terminates.
+    **Episode**: truncated at ``duration`` (``dt`` × steps, at most 1e4 s); terminated when the
+    robot loses the reference (``max_error``), on a collision that terminates, or on a
+    *numerical failure*: the plant raised a math error (domain, division by zero, overflow), the
+    new state is not valid (not finite, or beyond the physical bounds of
+    :mod:`nh_envs.dynamics.bounds`: ``|x|, |y| ≤ 1e6 m``, speeds within 1e3 × the robot's top
+    speed), or the observation would not be finite in float32. Then
+    ``info["numerical_failure"]`` is True, the reward 0 and the observation the last valid one:
+    an observation is never NaN or inf (:mod:`nh_envs.step`; the vector env flags row by row
+    with the same rule). ``reset`` refuses a start outside those bounds, naming the option.
 
     The nominal robot (``robot=``) is what controllers believe; ``friction``, ``mismatch``
     (factors on mass, inertia, wheel radius, half track, ...) and ``disturbance`` are properties

@@ -175,14 +175,19 @@ def real_array(
     w = f" {what}" if what else ""
     kind = f"an array of real numbers{w}"
     if isinstance(value, (list, tuple)):
+        stack: list[Any] = [value]
+        while stack:  # every leaf a real number, every nested array of a real dtype
+            item = stack.pop()
+            if isinstance(item, (list, tuple)):
+                stack.extend(item)
+            elif isinstance(item, np.ndarray) and item.dtype.kind in "iuf":
+                continue
+            elif not is_real(item):
+                raise InvalidTypeError(f"{name} must be {kind}, got an entry {item!r} in {value!r}")
         try:
-            obj = np.asarray(value, dtype=object)
-        except (ValueError, TypeError):  # ragged beyond what numpy can hold as objects
-            raise InvalidTypeError(f"{name} must be {kind}, got {value!r}") from None
-        for x in obj.reshape(-1):
-            if not is_real(x):
-                raise InvalidTypeError(f"{name} must be {kind}, got an entry {x!r} in {value!r}")
-        arr = obj.astype(float)
+            arr = np.asarray(value, dtype=float)
+        except ValueError:  # ragged
+            raise InvalidTypeError(f"{name} must be {kind} (not ragged), got {value!r}") from None
     elif isinstance(value, np.ndarray) or (
         hasattr(value, "__array__") and not isinstance(value, (str, bytes, Mapping))
     ):
