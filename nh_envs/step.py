@@ -51,6 +51,7 @@ __all__ = [
 #: what the dynamics raise on the scalar path where numpy would return NaN or inf: ``math``'s
 #: domain errors (``ValueError``), ``ZeroDivisionError`` and ``OverflowError``
 MATH_ERRORS = (ArithmeticError, ValueError)
+_FLOAT32_MAX_SQ = FLOAT32_MAX * FLOAT32_MAX
 
 Errors = tuple[Any, Any, Any]  # (ρ [m], heading error [rad], speed error [m/s])
 
@@ -229,9 +230,10 @@ def representable(cols: Sequence[Any], mvec: Sequence[Any]) -> bool:
 
 def representable_rows(obs: np.ndarray, mvec: np.ndarray) -> np.ndarray:
     """:func:`representable` per row of the ``(N, d)`` float64 observation and measurement
-    arrays (the vector env; ``np.hypot.reduce`` is scaled like ``math.hypot``)."""
+    arrays (the vector env): the squared norm against float32's largest value squared (which
+    float64 holds; a row whose squares overflow is beyond it anyway)."""
     with np.errstate(invalid="ignore", over="ignore"):
-        norm = np.hypot.reduce(obs, axis=1)
+        sq = np.einsum("ij,ij->i", obs, obs)
         if mvec is not obs:
-            norm = np.hypot(norm, np.hypot.reduce(mvec, axis=1))
-        return norm <= FLOAT32_MAX
+            sq = sq + np.einsum("ij,ij->i", mvec, mvec)
+        return sq <= _FLOAT32_MAX_SQ

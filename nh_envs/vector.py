@@ -11,6 +11,11 @@ The batched path runs the plant's batched ``step`` and the task's component func
 :mod:`nh_envs.tasks`). With ``randomize=`` (a new robot and reference per episode and per
 sub-env) the sub-envs no longer share one model, and the vector env steps N single envs in a
 loop instead (same results, slower).
+
+Numerical failures follow the single env's rule row by row (:mod:`nh_envs.step`): a row whose
+new state is not valid (:meth:`Plant.is_valid <nh_envs.dynamics.plant.Plant.is_valid>`) or
+whose observation would overflow float32 is terminated with ``info["numerical_failure"]``,
+reward 0, NaN errors and its last valid observation; the other rows step on.
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ from .dynamics.bounds import state_bounds
 from .env import NonholonomicEnv
 from .episode import Episode, new_episode
 from .step import MATH_ERRORS, Snapshot, observe, representable_rows, transition
-from .validation import real_array
+from .validation import integer, real_array
 
 __all__ = ["NonholonomicVectorEnv"]
 
@@ -49,8 +54,7 @@ class NonholonomicVectorEnv(VectorEnv):
     }
 
     def __init__(self, num_envs: int = 1, task: str = "tracking", **kwargs: Any) -> None:
-        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        integer("num_envs", num_envs, lo=1)
         if kwargs.get("render_mode") is not None:
             raise ValueError("the native vector env does not render; use gym.make for one env")
         self.num_envs = int(num_envs)
@@ -93,12 +97,12 @@ class NonholonomicVectorEnv(VectorEnv):
         n = self.num_envs
         if seed is None or isinstance(seed, (int, np.integer)):
             seeds: list[int | None] = (
-                [None] * n if seed is None else [int(seed) + i for i in range(n)]
+                [None] * n if seed is None else [integer("seed", seed) + i for i in range(n)]
             )
         else:
-            if len(seed) != n:
-                raise ValueError(f"reset got {len(seed)} seeds for {n} envs")
-            seeds = list(seed)
+            if not isinstance(seed, (list, tuple)) or len(seed) != n:
+                raise ValueError(f"seed must be None, an integer or {n} seeds, got {seed!r}")
+            seeds = [None if s is None else integer(f"seed[{i}]", s) for i, s in enumerate(seed)]
         self._autoreset = np.zeros(n, dtype=bool)
         self._started = True
         self._collision: np.ndarray | None = None
@@ -193,7 +197,8 @@ class NonholonomicVectorEnv(VectorEnv):
             )
         else:
             dist = np.zeros((n, 2))
-        new_state, events, valid = self._step_plant(torque, dist)
+        with np.errstate(all="ignore"):  # a diverging row warns: it is flagged instead
+            new_state, events, valid = self._step_plant(torque, dist)
         if "collision" in self.plant.event_names:
             self._collision = np.array(events["collision"], dtype=bool)
         failed = active & ~valid
@@ -233,7 +238,8 @@ class NonholonomicVectorEnv(VectorEnv):
             self._check_reset_rows(rep, resetting)
             failed = failed | (ok & ~rep)
             ok = ok & rep
-        if failed.any():  # the failed rows keep their last valid observation
+        any_failed = bool(failed.any())
+        if any_failed:  # the failed rows keep their last valid observation
             obs64[failed] = self._last_obs64[failed]
             mv[failed] = self._last_mv[failed]
         obs, info = self._finish(obs64, mv, errors)
@@ -241,7 +247,7 @@ class NonholonomicVectorEnv(VectorEnv):
         terminated = (ok & lost) | failed
         truncated = active & ~terminated & truncated
         info["numerical_failure"] = failed
-        if failed.any():
+        if any_failed:
             info["position_error"][failed] = np.nan
             info["heading_error"][failed] = np.nan
         self._last_obs, self._last_obs64, self._last_mv = obs, obs64, mv
@@ -253,19 +259,18 @@ class NonholonomicVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, Any, np.ndarray]:
         """The batched plant step, its events and the valid rows (:meth:`Plant.is_valid`).
 
-        NaN and inf of a diverging row are flagged, not warned about. If the batched step
+        Called under ``np.errstate(all="ignore")``: NaN and inf of a diverging row are
+        flagged, not warned about. If the batched step
         raises :data:`~nh_envs.step.MATH_ERRORS` (a plant that runs Python floats per row),
         the rows are stepped one by one and a row that raises is invalid, as in the single env.
         """
         cfg, robot = self.config, self._template.true_robot
-        with np.errstate(all="ignore"):
-            try:
-                new_state, events = self.plant.step(self._state, torque, dist, robot, cfg.dt)
-                raised = np.zeros(self.num_envs, dtype=bool)
-            except MATH_ERRORS:
-                new_state, events, raised = self._step_rows(torque, dist)
-            valid = self.plant.is_valid(new_state, robot, self._bounds) & ~raised
-        return new_state, events, valid
+        try:
+            new_state, events = self.plant.step(self._state, torque, dist, robot, cfg.dt)
+        except MATH_ERRORS:
+            new_state, events, raised = self._step_rows(torque, dist)
+            return new_state, events, self.plant.is_valid(new_state, robot, self._bounds) & ~raised
+        return new_state, events, self.plant.is_valid(new_state, robot, self._bounds)
 
     def _step_rows(
         self, torque: np.ndarray, dist: np.ndarray

@@ -40,6 +40,8 @@ __all__ = [
     "top_speed",
     "state_bounds",
     "HEADING_BOUND",
+    "STATE_KINDS",
+    "limit_row",
     "check_start",
 ]
 
@@ -60,6 +62,29 @@ class StateBounds(NamedTuple):
     speed: Any  # |v|, |u|, |w| [m/s]
     yaw_rate: Any  # |ω| [rad/s]
     wheel_speed: Any  # |Ω_i| [rad/s]
+
+
+#: what a state component can be: each kind has its bound ("angle": only finite)
+STATE_KINDS = ("position", "angle", "speed", "yaw_rate", "wheel_speed")
+_FLOAT64_MAX = float(np.finfo(np.float64).max)
+
+
+def limit_row(bounds: StateBounds, kinds: tuple[str, ...]) -> np.ndarray:
+    """The bound of each state component, by its kind (:data:`STATE_KINDS`): ``(d,)``, or
+    ``(N, d)`` for bounds per row. A state is valid iff ``|s| <= limit_row`` component-wise:
+    the angles' limit is float64's largest value, so they need only be finite (NaN fails every
+    comparison)."""
+    by_kind = {
+        "position": bounds.position,
+        "angle": _FLOAT64_MAX,
+        "speed": bounds.speed,
+        "yaw_rate": bounds.yaw_rate,
+        "wheel_speed": bounds.wheel_speed,
+    }
+    cols = [by_kind[k] for k in kinds]
+    if any(isinstance(c, np.ndarray) for c in cols):
+        return np.stack(np.broadcast_arrays(*cols), axis=-1)
+    return np.array(cols, dtype=float)
 
 
 def top_speed(robot: Any) -> Any:

@@ -58,7 +58,7 @@ import numpy as np
 
 from ..validation import integer
 from . import rigid
-from .bounds import StateBounds, state_bounds
+from .bounds import StateBounds, limit_row, state_bounds
 
 __all__ = [
     "NO_EVENTS",
@@ -98,6 +98,9 @@ class Plant(ABC):
     options: ClassVar[dict[str, Any]] = {}
     #: the keys of the events :meth:`step` and :meth:`initial_state` return
     event_names: ClassVar[tuple[str, ...]] = ()
+    #: the kind of each state component (:data:`~nh_envs.dynamics.bounds.STATE_KINDS`), for
+    #: :meth:`is_valid`; empty: :meth:`is_valid` reads :meth:`observe` instead
+    state_kinds: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, n_substeps: int | None = None, **options: Any) -> None:
         unknown = sorted(set(options) - set(self.options))
@@ -160,10 +163,14 @@ class Plant(ABC):
     ) -> np.ndarray:
         """Rows of ``(N, state_dim)`` that are finite and within ``bounds`` (by default
         :func:`~nh_envs.dynamics.bounds.state_bounds` of ``robot``): a numerical failure ends
-        the episode at the first invalid row. Default: the position and :meth:`observe`'s
-        velocity, wheel speeds and lateral slip."""
+        the episode at the first invalid row. With :attr:`state_kinds`, every component
+        within the bound of its kind; else the position and :meth:`observe`'s velocity, wheel
+        speeds and lateral slip (and every component finite)."""
         b = state_bounds(robot) if bounds is None else bounds
         state = np.asarray(state, dtype=float)
+        if self.state_kinds:  # one comparison per component (NaN fails it)
+            with np.errstate(invalid="ignore"):
+                return np.all(np.abs(state) <= limit_row(b, self.state_kinds), axis=-1)
         with np.errstate(all="ignore"):
             obs = self.observe(state, robot)
             vel, wheels, slip = obs["velocity"], obs["wheel_speeds"], obs["slip"]
@@ -244,6 +251,8 @@ class RigidPlant(Plant):
     name = "rigid"
     state_dim = rigid.STATE_DIM
     options: ClassVar[dict[str, Any]] = {}
+    # (x, y, θ, φR, φL, v, ω): the wheel speeds follow from v, ω and are bounded with them
+    state_kinds = ("position", "position", "angle", "angle", "angle", "speed", "yaw_rate")
 
     def n_substeps(self, robot: Any) -> int:
         if self.fixed_substeps is not None:
@@ -296,20 +305,6 @@ class RigidPlant(Plant):
         v, w = s[rigid.V], s[rigid.W]
         om_r, om_l = rigid.wheel_speeds(v, w, robot)
         return (v, w, om_r, om_l, 0.0, 0.0, 0.0)
-
-    def is_valid(
-        self, state: np.ndarray, robot: Any, bounds: StateBounds | None = None
-    ) -> np.ndarray:
-        """Finite, ``|x|, |y|`` within the position bound, ``|v|`` and ``|ω|`` within theirs
-        (the wheel speeds follow from ``v, ω``: checked by these two)."""
-        b = state_bounds(robot) if bounds is None else bounds
-        s = np.asarray(state, dtype=float)
-        with np.errstate(invalid="ignore"):
-            ok = np.isfinite(s[:, rigid.TH]) & np.isfinite(s[:, rigid.PHR])
-            ok &= np.isfinite(s[:, rigid.PHL])
-            ok &= (np.abs(s[:, rigid.X]) <= b.position) & (np.abs(s[:, rigid.Y]) <= b.position)
-            ok &= (np.abs(s[:, rigid.V]) <= b.speed) & (np.abs(s[:, rigid.W]) <= b.yaw_rate)
-        return ok
 
     def is_valid_scalar(self, s: tuple[float, ...], robot: Any, bounds: StateBounds) -> bool:
         # abs(nan) <= bound is False: the comparisons also reject NaN and inf

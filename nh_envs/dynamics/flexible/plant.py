@@ -18,22 +18,17 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..bounds import StateBounds, state_bounds
+from ..bounds import StateBounds
 from ..plant import NO_EVENTS, Events, Plant, ScalarEvents
 from .imex import advance, step_components
 from .model import (
     OM,
     OML,
     OMR,
-    PHL,
-    PHR,
     STATE_DIM,
-    TH,
     WLAT,
     FlexibleParams,
     U,
-    X,
-    Y,
     initial_state,
     slip_velocities,
 )
@@ -51,6 +46,11 @@ class FlexiblePlant(Plant):
     name = "flexible"
     state_dim = STATE_DIM
     options: ClassVar[dict[str, Any]] = {"epsilon": 3e-5, "grip": None, "delta": 0.01}
+    # (x, y, θ, φR, φL, u, w, ω, ΩR, ΩL)
+    state_kinds = (
+        *("position", "position", "angle", "angle", "angle"),
+        *("speed", "speed", "yaw_rate", "wheel_speed", "wheel_speed"),
+    )
 
     #: substeps per control period when ``n_substeps`` is None. Two (h = 10 ms at dt = 0.02)
     #: keep the step within 2x the rigid step; against Radau over 10 s the position error is
@@ -112,21 +112,6 @@ class FlexiblePlant(Plant):
         u, w, om, om_r, om_l = s[U], s[WLAT], s[OM], s[OMR], s[OML]
         _, s_r, s_l = slip_velocities(u, w, om, om_r, om_l, robot)
         return (u, om, om_r, om_l, w, s_r, s_l)
-
-    def is_valid(
-        self, state: np.ndarray, robot: Any, bounds: StateBounds | None = None
-    ) -> np.ndarray:
-        """Finite, and ``x, y``; ``u, w``; ``ω``; ``ΩR, ΩL`` within their bounds."""
-        b = state_bounds(robot) if bounds is None else bounds
-        s = np.asarray(state, dtype=float)
-        a = np.abs
-        with np.errstate(invalid="ignore"):
-            ok = np.isfinite(s[:, TH]) & np.isfinite(s[:, PHR]) & np.isfinite(s[:, PHL])
-            ok &= (a(s[:, X]) <= b.position) & (a(s[:, Y]) <= b.position)
-            ok &= (a(s[:, U]) <= b.speed) & (a(s[:, WLAT]) <= b.speed)
-            ok &= a(s[:, OM]) <= b.yaw_rate
-            ok &= (a(s[:, OMR]) <= b.wheel_speed) & (a(s[:, OML]) <= b.wheel_speed)
-        return ok
 
     def is_valid_scalar(self, s: tuple[float, ...], robot: Any, bounds: StateBounds) -> bool:
         # abs(nan) <= bound is False: the comparisons also reject NaN and inf
