@@ -86,6 +86,16 @@ def _range(key: str, value: Any, *, positive: bool = False, nonneg: bool = False
     return lo, hi
 
 
+def _names(key: str, value: Any) -> tuple[str, ...]:
+    """A name or a list of names (strings) as a tuple."""
+    items = (value,) if isinstance(value, str) else value
+    if not isinstance(items, (list, tuple)) or not all(isinstance(v, str) for v in items):
+        raise InvalidTypeError(
+            f"randomize[{key!r}] must be a name or a list of names, got {value!r}"
+        )
+    return tuple(items)
+
+
 @dataclass(frozen=True, slots=True)
 class Randomization:
     """The validated ranges of ``randomize=`` (module docstring); ``None``: not randomized."""
@@ -115,8 +125,7 @@ class Randomization:
     def __post_init__(self) -> None:
         s = object.__setattr__
         if self.reference is not None:
-            refs = (self.reference,) if isinstance(self.reference, str) else self.reference
-            refs = tuple(str(r) for r in refs)
+            refs = _names("reference", self.reference)
             bad = sorted(set(refs) - set(FAMILIES))
             if not refs or bad:
                 raise ValueError(
@@ -167,7 +176,7 @@ class Randomization:
         hi_seed = integer("randomize['spline_seed'][1]", seeds[1], lo=lo_seed + 1, hi=2**63 - 1)
         s(self, "spline_seed", (lo_seed, hi_seed))
         if self.plant is not None:
-            plants = (self.plant,) if isinstance(self.plant, str) else tuple(self.plant)
+            plants = _names("plant", self.plant)
             from .dynamics import PLANTS
 
             bad = sorted(set(plants) - set(PLANTS))
@@ -176,7 +185,7 @@ class Randomization:
                     f"randomize['plant'] must be a non-empty list of {sorted(PLANTS)}, "
                     f"got {self.plant!r}"
                 )
-            s(self, "plant", tuple(str(p) for p in plants))
+            s(self, "plant", plants)
 
     @classmethod
     def from_kwarg(cls, value: Mapping[str, Any] | Randomization) -> Randomization:

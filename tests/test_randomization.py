@@ -173,3 +173,23 @@ def test_flexible_plant_options_are_drawn_log_uniformly_and_the_plant_is_rebuilt
         env.reset()
     assert names == {"rigid", "flexible"}
     assert min(eps) < -3.0 < max(eps)  # log-uniform on [-4, -2]: both decades are visited
+
+
+@pytest.mark.parametrize(
+    ("randomize", "name"),
+    [
+        ({"mass": [1.0, 1e10]}, "RobotParams.mass"),
+        ({"viscous_friction": [0.0, 1e300]}, "RobotParams.viscous_friction"),
+        ({"epsilon": [1e-100, 1e-2]}, "randomize\\['epsilon'\\]"),
+        ({"grip": [1e-300, 1.0]}, "randomize\\['grip'\\]"),
+        ({"speed": [0.1, 1e300], "reference": ["circle"]}, "randomize\\['speed'\\]"),
+        ({"init_position": [0.0, 1e300]}, "randomize\\['init_position'\\]"),
+        ({"disturbance": [0.0, 1e300]}, "randomize\\['disturbance'\\]"),
+        ({"reference": 1}, "randomize\\['reference'\\]"),
+        ({"plant": [1]}, "randomize\\['plant'\\]"),
+    ],
+)
+def test_ranges_whose_draws_a_reset_would_refuse_are_refused_at_construction(randomize, name):
+    kw = {"plant": "flexible"} if {"epsilon", "grip"} & set(randomize) else {}
+    with pytest.raises((TypeError, ValueError), match=name):
+        gym.make("nh_envs/Tracking-v0", randomize=randomize, **kw)
