@@ -231,9 +231,9 @@ def representable(cols: Sequence[Any], mvec: Sequence[Any]) -> bool:
 def representable_rows(obs: np.ndarray, mvec: np.ndarray) -> np.ndarray:
     """:func:`representable` per row of the ``(N, d)`` float64 observation and measurement
     arrays (the vector env): the squared norm against float32's largest value squared (which
-    float64 holds; a row whose squares overflow is beyond it anyway)."""
-    with np.errstate(invalid="ignore", over="ignore"):
-        sq = np.einsum("ij,ij->i", obs, obs)
-        if mvec is not obs:
-            sq = sq + np.einsum("ij,ij->i", mvec, mvec)
-        return sq <= _FLOAT32_MAX_SQ
+    float64 holds; a row whose squares overflow is beyond it anyway). Rows of NaN or inf may
+    warn: the vector env calls it under ``np.errstate(all="ignore")``."""
+    sq = np.einsum("ij,ij->i", obs, obs)
+    if mvec is not obs:
+        sq += np.einsum("ij,ij->i", mvec, mvec)
+    return sq <= _FLOAT32_MAX_SQ

@@ -27,6 +27,7 @@ observation, or a model run far outside its validity.
 
 from __future__ import annotations
 
+import functools
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -74,17 +75,29 @@ def limit_row(bounds: StateBounds, kinds: tuple[str, ...]) -> np.ndarray:
     ``(N, d)`` for bounds per row. A state is valid iff ``|s| <= limit_row`` component-wise:
     the angles' limit is float64's largest value, so they need only be finite (NaN fails every
     comparison)."""
-    by_kind = {
+    if not any(isinstance(c, np.ndarray) for c in bounds):
+        return _limit_row_of_floats(bounds, kinds)
+    by_kind = _by_kind(bounds)
+    return np.stack(np.broadcast_arrays(*(by_kind[k] for k in kinds)), axis=-1)
+
+
+def _by_kind(bounds: StateBounds) -> dict[str, Any]:
+    return {
         "position": bounds.position,
         "angle": _FLOAT64_MAX,
         "speed": bounds.speed,
         "yaw_rate": bounds.yaw_rate,
         "wheel_speed": bounds.wheel_speed,
     }
-    cols = [by_kind[k] for k in kinds]
-    if any(isinstance(c, np.ndarray) for c in cols):
-        return np.stack(np.broadcast_arrays(*cols), axis=-1)
-    return np.array(cols, dtype=float)
+
+
+@functools.lru_cache(maxsize=64)
+def _limit_row_of_floats(bounds: StateBounds, kinds: tuple[str, ...]) -> np.ndarray:
+    """:func:`limit_row` of float bounds, cached (the vector env asks every step); read-only."""
+    by_kind = _by_kind(bounds)
+    row = np.array([by_kind[k] for k in kinds], dtype=float)
+    row.flags.writeable = False
+    return row
 
 
 def top_speed(robot: Any) -> Any:
