@@ -26,11 +26,9 @@ PPO run then trains the same network as through DummyVecEnv). It does not render
 ``shaping=(k, γ)`` adds ``agents.envs.DistanceShaping``'s potential-based term batched (before
 the Monitor's bookkeeping, as in the single-env stack).
 
-SB3's same-step reset of some sub-envs has no public counterpart in the native env (Gymnasium's
-``reset(options={"reset_mask": ...})``): :func:`_reset_rows_now` does it with the native env's
-own reset of rows and observation (its private ``_reset_rows``, ``_snapshot``, ``_finish``),
-and :func:`_step_singles` steps the looped mode's envs (``_envs``); the tests above catch a
-change of those. This module imports stable-baselines3.
+SB3's same-step reset of some sub-envs is the native env's ``reset_rows(rows)``;
+:func:`_step_singles` steps the looped mode's single envs (``envs``) directly. This module
+imports stable-baselines3.
 """
 
 from __future__ import annotations
@@ -45,7 +43,6 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from nh_envs.registration import _VECTOR_ENTRY
-from nh_envs.step import observe
 from nh_envs.validation import integer, real
 from nh_envs.vector import NonholonomicVectorEnv
 
@@ -114,7 +111,7 @@ class NativeVecEnv(VecEnv):
     @property
     def looped(self) -> bool:
         """True when the native env steps one single env per robot (``randomize=``)."""
-        return bool(self.native._looped)
+        return bool(self.native.looped)
 
     # -- reset and step -------------------------------------------------------------------
     def reset(self) -> np.ndarray:
@@ -214,7 +211,7 @@ class NativeVecEnv(VecEnv):
 
     def _sub_env(self, i: int) -> Any:
         """Sub-env ``i`` in the looped mode; the shared template of the batched mode."""
-        return self.native._envs[i] if self.looped else self.native._template
+        return self.native.envs[i] if self.looped else self.native.template
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         """The attribute of each sub-env (looped mode) or of the configuration every sub-env
@@ -228,7 +225,7 @@ class NativeVecEnv(VecEnv):
                 "model between its sub-envs; use DummyVecEnv (vec_env: dummy) to change one"
             )
         for i in self._targets(indices):
-            setattr(self.native._envs[i], attr_name, value)
+            setattr(self.native.envs[i], attr_name, value)
 
     def env_method(
         self,
@@ -255,7 +252,7 @@ class NativeVecEnv(VecEnv):
                 f"per-robot env objects (only {', '.join(MONITOR_METHODS)}); use DummyVecEnv"
             )
         return [
-            getattr(self.native._envs[i], method_name)(*method_args, **method_kwargs) for i in rows
+            getattr(self.native.envs[i], method_name)(*method_args, **method_kwargs) for i in rows
         ]
 
     def env_is_wrapped(
@@ -297,7 +294,7 @@ def _step_singles(venv: NonholonomicVectorEnv, actions: Any) -> tuple[Any, ...]:
     n = venv.num_envs
     if a.shape != (n, 2):
         raise ValueError(f"actions must have shape ({n}, 2), got {a.shape}")
-    res = [env.step(a[i]) for i, env in enumerate(venv._envs)]
+    res = [env.step(a[i]) for i, env in enumerate(venv.envs)]
     info = {
         "position_error": [r[4]["position_error"] for r in res],
         "heading_error": [r[4]["heading_error"] for r in res],
@@ -314,34 +311,7 @@ def _reset_rows_now(
     venv: NonholonomicVectorEnv, rows: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Reset sub-envs ``rows`` now (SB3's same-step autoreset) instead of at the native env's
-    next step: ``(first observations, position errors, heading errors)`` of the new episodes.
-
-    Each row draws its episode from its own generator, as a single env's ``reset()`` would.
-    Looped mode: the row's single env resets. Batched mode: the native env's reset of rows,
-    then its observation of the whole batch, of which the rows are kept (the other rows'
-    generators, drawn by the measurement noise, and task memories are restored).
-    """
-    venv._autoreset[rows] = False
-    if venv._looped:
-        res = [venv._envs[i].reset() for i in rows.tolist()]
-        obs = np.stack([o for o, _ in res]).astype(np.float32)
-        pos = np.array([inf["position_error"] for _, inf in res], dtype=float)
-        head = np.array([inf["heading_error"] for _, inf in res], dtype=float)
-        return obs, pos, head
-    keep = np.ones(venv.num_envs, dtype=bool)
-    keep[rows] = False
-    mem = venv._mem.copy()
-    noisy = venv.config.noisy  # the observation draws noise from every row's generator
-    kept = np.flatnonzero(keep).tolist() if noisy else []
-    states = [(i, venv._rngs[i].bit_generator.state) for i in kept]
-    venv._reset_rows(rows)
-    pa = venv._prev_action
-    cols, mvec, errors = observe(
-        venv.task, venv.config, venv.true_robot, venv._snapshot(), (pa[:, 0], pa[:, 1]), np
-    )
-    for i, st in states:  # the noise draws of the rows that did not reset are undone
-        venv._rngs[i].bit_generator.state = st
-    venv._mem[keep] = mem[keep]
-    obs, info = venv._finish(cols, mvec, errors)
-    venv._last_obs[rows] = obs[rows]
-    return obs[rows], info["position_error"][rows], info["heading_error"][rows]
+    next step: ``(first observations, position errors, heading errors)`` of the new episodes
+    (:meth:`~nh_envs.vector.NonholonomicVectorEnv.reset_rows`)."""
+    obs, info = venv.reset_rows(rows)
+    return obs, info["position_error"], info["heading_error"]

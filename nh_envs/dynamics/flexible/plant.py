@@ -18,9 +18,20 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..bounds import StateBounds
 from ..plant import NO_EVENTS, Events, Plant, ScalarEvents
 from .imex import advance, step_components
-from .model import OM, OML, OMR, STATE_DIM, WLAT, FlexibleParams, U, initial_state, slip_velocities
+from .model import (
+    OM,
+    OML,
+    OMR,
+    STATE_DIM,
+    WLAT,
+    FlexibleParams,
+    U,
+    initial_state,
+    slip_velocities,
+)
 
 __all__ = ["FlexiblePlant"]
 
@@ -35,6 +46,11 @@ class FlexiblePlant(Plant):
     name = "flexible"
     state_dim = STATE_DIM
     options: ClassVar[dict[str, Any]] = {"epsilon": 3e-5, "grip": None, "delta": 0.01}
+    # (x, y, θ, φR, φL, u, w, ω, ΩR, ΩL)
+    state_kinds = (
+        *("position", "position", "angle", "angle", "angle"),
+        *("speed", "speed", "yaw_rate", "wheel_speed", "wheel_speed"),
+    )
 
     #: substeps per control period when ``n_substeps`` is None. Two (h = 10 ms at dt = 0.02)
     #: keep the step within 2x the rigid step; against Radau over 10 s the position error is
@@ -46,9 +62,7 @@ class FlexiblePlant(Plant):
     def __init__(self, n_substeps: int | None = None, **options: Any) -> None:
         super().__init__(n_substeps, **options)
         self.params = FlexibleParams(
-            epsilon=float(self.config["epsilon"]),
-            grip=None if self.config["grip"] is None else float(self.config["grip"]),
-            delta=float(self.config["delta"]),
+            epsilon=self.config["epsilon"], grip=self.config["grip"], delta=self.config["delta"]
         )
 
     def n_substeps(self, robot: Any) -> int:
@@ -98,3 +112,20 @@ class FlexiblePlant(Plant):
         u, w, om, om_r, om_l = s[U], s[WLAT], s[OM], s[OMR], s[OML]
         _, s_r, s_l = slip_velocities(u, w, om, om_r, om_l, robot)
         return (u, om, om_r, om_l, w, s_r, s_l)
+
+    def is_valid_scalar(self, s: tuple[float, ...], robot: Any, bounds: StateBounds) -> bool:
+        # abs(nan) <= bound is False: the comparisons also reject NaN and inf
+        x, y, th, phr, phl, u, w, om, om_r, om_l = s
+        pos, speed, wheel = bounds.position, bounds.speed, bounds.wheel_speed
+        return (
+            abs(x) <= pos
+            and abs(y) <= pos
+            and abs(u) <= speed
+            and abs(w) <= speed
+            and abs(om) <= bounds.yaw_rate
+            and abs(om_r) <= wheel
+            and abs(om_l) <= wheel
+            and math.isfinite(th)
+            and math.isfinite(phr)
+            and math.isfinite(phl)
+        )
