@@ -581,7 +581,7 @@ def test_suite_pymunk_rows_pair_with_rigid_rows():
 
 
 def test_leaderboard_reports_the_sim_to_sim_gap(tmp_path):
-    from nh_envs.bench import leaderboard
+    from nh_envs.bench import leaderboard, report
     from nh_envs.bench.policies import resolve_policy
     from nh_envs.bench.suites import Scenario
 
@@ -599,7 +599,7 @@ def test_leaderboard_reports_the_sim_to_sim_gap(tmp_path):
     assert g["pymunk_value"] == by["pymunk_c"].stats["rmse_pos_ss"][0]
     assert g["gap"] == g["pymunk_value"] - g["rigid_value"] and g["gap"] != 0.0
     md = tmp_path / "lb.md"
-    leaderboard.write_markdown(res, str(md), "test")
+    report.write_markdown(res, str(md), "test")
     text = md.read_text()
     assert "## Sim-to-sim gap" in text
-    assert f"| c | backstepping | {leaderboard._fmt(g['rigid_value'])} |" in text
+    assert f"| c | backstepping | {report._fmt(g['rigid_value'])} |" in text

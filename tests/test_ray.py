@@ -25,8 +25,9 @@ import pytest
 
 from nh_envs.bench.backends import LocalBackend, RayBackend, make_backend
 from nh_envs.bench.cli import main
-from nh_envs.bench.leaderboard import run_bench, write_csv
+from nh_envs.bench.leaderboard import run_bench
 from nh_envs.bench.policies import resolve_policies
+from nh_envs.bench.report import write_csv
 from nh_envs.bench.results_store import FILENAME, ResultsStore, read
 from nh_envs.bench.suites import Scenario
 from nh_envs.evaluation import iter_jobs

@@ -104,7 +104,8 @@ def check_plots(plots: bool) -> None:
 
 def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from ..backends import make_backend
-    from ..leaderboard import result_files, run_bench, write_results
+    from ..leaderboard import run_bench
+    from ..report import result_files, write_results
     from ..results_store import FILENAME, ResultsStore
     from ..suites import validate_suite
 
