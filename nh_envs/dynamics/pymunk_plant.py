@@ -102,9 +102,7 @@ returns ``{"collision": bool}``. Wheel inertia does not enter the engine's conta
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -120,6 +118,7 @@ from . import rigid
 from .flexible import FlexibleParams
 from .obstacles import DEFAULT_ARENA, Obstacle, footprint_size, parse_arena, parse_obstacles
 from .plant import Events, Plant, ScalarEvents
+from .tyre import Row, contact_impulse, row_params
 
 __all__ = [
     "STATE_DIM",
@@ -154,106 +153,6 @@ def initial_state(pose: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     n = pose.shape[0]
     z = np.zeros((n, 1))
     return np.concatenate([pose, z, z, vel[:, :1], z, vel[:, 1:2]], axis=1)
-
-
-# -- the contact impulse (pure, on floats) ---------------------------------------------------
-@dataclass(frozen=True, slots=True)
-class _Row:
-    """One robot's numbers as floats (a row of the robot parameters), under the names of
-    :class:`~nh_envs.params.RobotParams`, so the rigid plant's formulas read it as a robot."""
-
-    mass: float  # m [kg]
-    inertia: float  # I_G [kg m²]
-    com_offset: float  # a [m]
-    wheel_radius: float  # r [m]
-    half_track: float  # b [m]
-    wheel_inertia: float  # I_w [kg m²]
-    viscous_friction: float  # c_v [N m s]
-    coulomb_friction: float  # c_c [N m]
-    coulomb_speed: float  # Ω_s [rad/s]
-
-
-_ROW_FIELDS = tuple(f.name for f in dataclasses.fields(_Row))
-
-
-def contact_impulse(
-    u: float,
-    w: float,
-    om: float,
-    om_r: float,
-    om_l: float,
-    tau_r: float,
-    tau_l: float,
-    d_v: float,
-    d_w: float,
-    p: _Row,
-    j_max: float,
-    h: float,
-    tilt: float = 0.0,
-) -> tuple[float, float, float]:
-    """The chassis velocities ``(u⁺, w⁺, ω⁺)`` after one wheel-contact impulse step (module
-    docstring): ``(u, w, ω)`` after the pymunk substep, ``Ω_i`` the wheel spins before it,
-    torques saturated, ``j_max = µ_f m g h`` the Coulomb limit of the lateral impulse,
-    ``tilt`` = δ the axle's turn from mid-substep to the end pose [rad]."""
-    r, b, m, a = p.wheel_radius, p.half_track, p.mass, p.com_offset
-    # shaft friction τ_f(Ω) and k_i = I_w + h ∂τ_f/∂Ω (linearly implicit)
-    f_r = rigid.shaft_friction(om_r, p, math)
-    f_l = rigid.shaft_friction(om_l, p, math)
-    k_r = p.wheel_inertia + h * rigid.shaft_friction_slope(om_r, p, math)
-    k_l = p.wheel_inertia + h * rigid.shaft_friction_slope(om_l, p, math)
-    # A = M0 + Σ k_i/r² e_i e_iᵀ = [[a11, 0, a13], [0, m, m a], [a13, m a, a33]]
-    ma = m * a
-    i_0 = p.inertia + ma * a
-    rr = r * r
-    s_k = (k_r + k_l) / rr
-    a11 = m + s_k
-    a13 = b * (k_r - k_l) / rr
-    a33 = i_0 + b * b * s_k
-    # right-hand side without J: M0 ν' + Σ e_i [h n_i + k_i Ω_i]/r + h d
-    q_r = (h * (tau_r - f_r) + k_r * om_r) / r
-    q_l = (h * (tau_l - f_l) + k_l * om_l) / r
-    b1 = m * u + q_r + q_l + h * d_v
-    b2 = m * w + ma * om
-    b3 = ma * w + i_0 * om + b * (q_r - q_l) + h * d_w
-    # A⁻¹ by cofactors (A is symmetric positive definite)
-    c11 = m * a33 - ma * ma
-    c12 = ma * a13
-    c13 = -m * a13
-    c22 = a11 * a33 - a13 * a13
-    c23 = -a11 * ma
-    c33 = a11 * m
-    inv = 1.0 / (a11 * c11 + a13 * c13)
-    u1 = (c11 * b1 + c12 * b2 + c13 * b3) * inv
-    w1 = (c12 * b1 + c22 * b2 + c23 * b3) * inv
-    om1 = (c13 * b1 + c23 * b2 + c33 * b3) * inv
-    # lateral impulse J along e_J = (sin δ, cos δ, 0), δ = tilt (the axle at mid-substep):
-    # cancel w⁺ within the Coulomb limit (A⁻¹ e_J = (g1, g2, g3)/det)
-    g1, g2, g3 = _along(tilt, c11, c12, c13, c22, c23)
-    j = -w1 / g2  # J·inv
-    j_lim = j_max * inv
-    if -j_lim <= j <= j_lim:  # the tyres grip: the constraint holds exactly
-        return u1 + j * g1, 0.0, om1 + j * g3
-    # skid: Coulomb sliding friction against the slip, tilted by the share f of the grip
-    # impulse it supplies (module docstring)
-    g1, g2, g3 = _along(tilt * j_lim / abs(j), c11, c12, c13, c22, c23)
-    j = j_lim if w1 < 0.0 else -j_lim
-    return u1 + j * g1, w1 + j * g2, om1 + j * g3
-
-
-def _along(
-    tilt: float, c11: float, c12: float, c13: float, c22: float, c23: float
-) -> tuple[float, float, float]:
-    """``det A · A⁻¹ e_J`` for ``e_J = (sin δ, cos δ, 0)``, from the cofactors of ``A``."""
-    sd, cd = math.sin(tilt), math.cos(tilt)
-    return sd * c11 + cd * c12, sd * c12 + cd * c22, sd * c13 + cd * c23
-
-
-def _row_params(robot: Any, i: int) -> _Row:
-    def get(name: str) -> float:
-        v = getattr(robot, name)
-        return float(v[i]) if isinstance(v, np.ndarray) and v.ndim else float(v)
-
-    return _Row(*(get(name) for name in _ROW_FIELDS))
 
 
 # -- the engine --------------------------------------------------------------------------------
@@ -302,7 +201,7 @@ class _World:
         self.shape: pymunk.Shape | None = None
         self.key: tuple[float, ...] = ()
 
-    def set_robot(self, p: _Row, size: tuple[float, float]) -> None:
+    def set_robot(self, p: Row, size: tuple[float, float]) -> None:
         """(Re)build the chassis if the robot changed (or after :meth:`forget_contacts`)."""
         key = (p.mass, p.inertia, p.com_offset, *size)
         if key == self.key:
@@ -392,18 +291,18 @@ class PymunkPlant(Plant):
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
 
-    def _params(self, robot: Any, i: int) -> _Row:
+    def _params(self, robot: Any, i: int) -> Row:
         if robot is self._robot_cache[0] and not isinstance(robot.mass, np.ndarray):
             return self._robot_cache[1]
-        p = _row_params(robot, i)
+        p = row_params(robot, i)
         if not isinstance(robot.mass, np.ndarray):  # a RobotParams: one robot on every row
             self._robot_cache = (robot, p)
         return p
 
-    def _size(self, p: _Row) -> tuple[float, float]:
+    def _size(self, p: Row) -> tuple[float, float]:
         return self.footprint if self.footprint is not None else footprint_size(None, p.half_track)
 
-    def _world(self, i: int, p: _Row) -> _World:
+    def _world(self, i: int, p: Row) -> _World:
         while len(self._worlds) <= i:
             self._worlds.append(_World(self.arena, self.obstacles))
         w = self._worlds[i]
@@ -428,7 +327,7 @@ class PymunkPlant(Plant):
             flags[i] = wld.overlaps()
         return s, {"collision": flags}
 
-    def _place(self, wld: _World, s: tuple[float, ...], p: _Row) -> None:
+    def _place(self, wld: _World, s: tuple[float, ...], p: Row) -> None:
         """Overwrite the chassis from the state row (the plant is a function of the state)."""
         body = wld.body
         assert body is not None
@@ -457,7 +356,7 @@ class PymunkPlant(Plant):
         tau_l: float,
         d_v: float,
         d_w: float,
-        p: _Row,
+        p: Row,
         dt: float,
         n_sub: int,
     ) -> tuple[tuple[float, ...], bool]:
