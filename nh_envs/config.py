@@ -50,7 +50,15 @@ MAX_DURATION = 1e4
 MAX_NOISE = 1e3
 #: the largest start-offset half-width ``init_position`` [m] and ``init_heading`` [rad]
 MAX_START_OFFSET = 1e5
-MISMATCH_FIELDS = ("mass", "inertia", "wheel_radius", "half_track", "wheel_inertia", "com_offset")
+MISMATCH_FIELDS = (
+    "mass",
+    "inertia",
+    "wheel_radius",
+    "half_track",
+    "wheel_inertia",
+    "com_offset",
+    "torque_limit",  # the true actuators' limit (the action stays a fraction of the nominal)
+)
 
 #: the keyword arguments of NonholonomicEnv (anything else goes to the reference)
 ENV_KWARGS = (

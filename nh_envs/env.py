@@ -19,6 +19,7 @@ from .config import EnvConfig, build_config
 from .dynamics import make_plant
 from .dynamics.bounds import state_bounds
 from .dynamics.plant import Plant
+from .dynamics.rigid import saturate_scalar
 from .episode import Episode, new_episode
 from .measurement import MEASUREMENT_NAMES, MeasurementLayout
 from .params import RobotParams
@@ -41,7 +42,8 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
     ``path_following`` of a geometric path at a speed profile, and ``parking`` at a target pose
     (:mod:`nh_envs.tasks` documents the errors and the reward).
 
-    **Action**: ``Box(-1, 1, (2,))``, the fraction of each wheel's torque limit ``(τR, τL)/τ_max``:
+    **Action**: ``Box(-1, 1, (2,))``, the fraction of each wheel's *nominal* torque limit
+    ``(τR, τL)/τ_max`` (the plant saturates at the true limit, ``mismatch={"torque_limit": f}``):
     an array-like of two real numbers (bools, complex numbers, strings, objects and other shapes
     raise an error naming ``action``). Out-of-range entries are clipped; a non-finite one
     raises ``ValueError``.
@@ -286,8 +288,8 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             act = self._prev_action if self._k > 0 else (0.0, 0.0)
         else:
             act = a
-        lim = robot.torque_limit
-        torque = (act[0] * lim, act[1] * lim)
+        lim = self.nominal_robot.torque_limit  # the action is a fraction of the nominal limit
+        torque = saturate_scalar((act[0] * lim, act[1] * lim), robot)  # applied: the true limit
         d = self._dist(self._t) if self._dist is not None else (0.0, 0.0)
         try:
             s_new, events = self.plant.step_scalar(self._s, torque, d, robot, cfg.dt)

@@ -29,6 +29,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .dynamics.bounds import state_bounds
+from .dynamics.rigid import saturate
 from .env import NonholonomicEnv
 from .episode import Episode, new_episode
 from .step import MATH_ERRORS, Snapshot, observe, representable_rows, transition
@@ -252,7 +253,8 @@ class NonholonomicVectorEnv(VectorEnv):
             applied = np.where((self._k > 0)[:, None], self._prev_action, 0.0)
         else:
             applied = a
-        torque = applied * robot.torque_limit
+        # a fraction of the nominal limit, applied within the true one
+        torque = saturate(applied * self._template.nominal_robot.torque_limit, robot)
         if cfg.disturbance.kind != "none":
             t_now = self._k * cfg.dt
             dist = np.array(

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 import nh_envs  # noqa: F401  (registers the ids)
@@ -136,3 +137,51 @@ def test_ranking_failures_first_then_headline_with_ties():
     assert summ["a"]["mean_rank"] == pytest.approx(1.75)
     assert summ["b"]["mean_rank"] == pytest.approx(2.0) and summ["b"]["wins"] == 1
     assert summ["c"]["scenarios"] == 1 and summ["c"]["not_applicable"] == 1
+
+
+def test_the_actuation_scenarios_build_and_every_baseline_runs_on_them():
+    """The ``actuation`` group (what the papers' laws do not model) builds, and every baseline
+    runs on it through SB3's evaluate_policy (2 s episodes)."""
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    from baselines import BASELINES, NotApplicableError, make_baseline
+    from nh_envs.bench.suites import get_suite
+
+    rows = [s for s in get_suite("default") if s.group == "actuation"]
+    assert {s.name for s in rows} == {
+        "actuation_delay",
+        "actuation_torque_half",
+        "actuation_payload2",
+        "actuation_grip0.3_eps1e-2",
+        "actuation_noise10",
+    }
+    ran = 0
+    for sc in rows:
+        kw = {**sc.env_kwargs, "duration": 2.0, "observation": "measurement"}
+        env = gym.make(sc.env_id, **kw)
+        for name in BASELINES:
+            try:
+                policy = make_baseline(name, env)
+            except NotApplicableError:
+                continue
+            mean, _ = evaluate_policy(policy, env, n_eval_episodes=1, warn=False)
+            assert np.isfinite(mean)
+            ran += 1
+        env.close()
+    assert ran >= 5 * 6
+
+
+def test_a_halved_true_torque_limit_saturates_the_plant_not_the_action():
+    """``mismatch={"torque_limit": 0.5}``: the action stays a fraction of the nominal limit;
+    the plant clips at the true (halved) one."""
+    import gymnasium as gym
+
+    env = gym.make("nh_envs/Tracking-v0", mismatch={"torque_limit": 0.5})
+    base = env.unwrapped
+    env.reset(seed=0)
+    lim = base.nominal_robot.torque_limit
+    assert base.true_robot.torque_limit == 0.5 * lim
+    _, _, _, _, info = env.step(np.array([0.25, -1.0], dtype=np.float32))
+    assert info["measurement"]["torque"] == (0.25 * lim, -0.5 * lim)

@@ -7,7 +7,9 @@ duration) and the seeds it is evaluated on. Suites:
 * ``default``: every paper experiment of docs/controllers.md (their preset ids), the rigid
   references (circle, lemniscate, figure-eight, held-out random splines), the flexible plant at
   ε ∈ {1e-4, 1e-3, 1e-2} with and without low grip, +50 % payload, wheel radius and half-track
-  off by 10 %, bounded disturbance torques, friction, measurement noise, path following,
+  off by 10 %, bounded disturbance torques, friction, measurement noise, the ``actuation``
+  group (actuator delay, a halved true torque limit, × 2 payload, grip 0.3 at ε = 1e-2, ten
+  times the pose noise: what the papers' laws do not model), path following,
   parking and the pymunk plant (:data:`PYMUNK_SCENARIOS`). ``make bench`` runs it.
 * ``smoke``: a short subset for CI (seconds per policy).
 
@@ -310,6 +312,45 @@ DISTURBANCE_SCENARIOS: list[Scenario] = [
     ),
 ]
 
+#: the actuators and sensors differ from what the papers' laws model (docs/benchmarks.md)
+ACTUATION_SCENARIOS: list[Scenario] = [
+    Scenario(
+        "actuation_delay",
+        _T,
+        {**_FAST_LEM, "action_delay": True, "duration": _D},
+        group="actuation",
+        description="one-step actuator delay, lemniscate at ≈ 1 m/s peak",
+    ),
+    Scenario(
+        "actuation_torque_half",
+        _T,
+        {**_FAST_LEM, "mismatch": {"torque_limit": 0.5}, "duration": _D},
+        group="actuation",
+        description="the true actuators saturate at half the nominal torque limit",
+    ),
+    Scenario(
+        "actuation_payload2",
+        _T,
+        {**_LEM, "mismatch": {"mass": 2.0, "inertia": 2.0}, "duration": _D},
+        group="actuation",
+        description="× 2 mass and inertia the nominal model does not know",
+    ),
+    Scenario(
+        "actuation_grip0.3_eps1e-2",
+        _T,
+        {**_CIRCLE, "plant": "flexible", "epsilon": 1e-2, "grip": _LOW_GRIP, "duration": _D},
+        group="actuation",
+        description=f"flexible plant ε = 1e-2, grip µ_f = {_LOW_GRIP}, circle",
+    ),
+    Scenario(
+        "actuation_noise10",
+        _T,
+        {**_LEM, "noise": {"pose": 0.05, "wheel_speeds": 0.05}, "duration": _D},
+        group="actuation",
+        description="pose noise ten times noise_lemniscate's (σ = 5 cm / 50 mrad)",
+    ),
+]
+
 #: path following and parking
 TASK_SCENARIOS: list[Scenario] = [
     Scenario(
@@ -424,6 +465,7 @@ def _default() -> list[Scenario]:
         *SLIP_SCENARIOS,
         *MISMATCH_SCENARIOS,
         *DISTURBANCE_SCENARIOS,
+        *ACTUATION_SCENARIOS,
         *TASK_SCENARIOS,
         *PYMUNK_SCENARIOS,
     ]
