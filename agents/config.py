@@ -106,7 +106,7 @@ class ResidualConfig:
     """A residual agent: ``ResidualWrapper(env, baseline, scale, gains)`` around every env."""
 
     baseline: str = "backstepping"  # the baseline the agent corrects (baselines.BASELINES)
-    scale: float = 0.3  # bound of the correction [fraction of the torque limit τ_max]
+    scale: float = 0.1  # bound of the correction [fraction of the torque limit τ_max]
     gains: dict[str, Any] = field(default_factory=dict)  # the baseline's gain overrides
 
     def __post_init__(self) -> None:
@@ -129,7 +129,11 @@ class AgentConfig:
     #: potential-based shaping added to the env's reward in training only (Ng, Harada & Russell
     #: 1999: F = γ Φ(s') − Φ(s) leaves the optimal policy unchanged), Φ = −distance · ρ with ρ
     #: the env's ``position_error`` [m] (``distance`` [1/m]); ``None``: the env's reward as is
+    #: and, also in training only, the terms of :class:`agents.envs.RewardTerms` (keys
+    #: :data:`agents.envs.SHAPING_KEYS`: ``kernel``, ``kernel_sigma`` [m], ``correction``)
     reward_shaping: dict[str, float] | None = None
+    #: a pure agent observes :data:`agents.features.FEATURE_NAMES` too (a residual agent always)
+    features: bool = False
     notes: str = ""  # free text, recorded in the card
 
     def __post_init__(self) -> None:
@@ -137,9 +141,11 @@ class AgentConfig:
         integer("AgentConfig.timesteps", self.timesteps, lo=1)
         integer("AgentConfig.n_envs", self.n_envs, lo=1)
         integer("AgentConfig.checkpoint_freq", self.checkpoint_freq, lo=0)
+        boolean("AgentConfig.features", self.features)
         if self.reward_shaping is not None:
-            shaping = known_keys("AgentConfig.reward_shaping", self.reward_shaping, ["distance"])
-            real("AgentConfig.reward_shaping.distance", shaping.get("distance", 0.0), unit="1/m")
+            shaping = known_keys("AgentConfig.reward_shaping", self.reward_shaping, _SHAPING)
+            for k in _SHAPING:
+                real(f"AgentConfig.reward_shaping.{k}", shaping.get(k, 0.0))
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], where: str = "config") -> AgentConfig:
@@ -152,9 +158,8 @@ class AgentConfig:
             ev = known_keys(f"{where}.eval", d["eval"] or {}, _names(EvalConfig))
             d["eval"] = EvalConfig(**ev)
         if d.get("reward_shaping") is not None:
-            rs = known_keys(f"{where}.reward_shaping", d["reward_shaping"], ["distance"])
-            distance = real(f"{where}.reward_shaping.distance", rs.get("distance", 0.0))
-            d["reward_shaping"] = {"distance": distance}
+            rs = known_keys(f"{where}.reward_shaping", d["reward_shaping"], _SHAPING)
+            d["reward_shaping"] = {k: real(f"{where}.reward_shaping.{k}", v) for k, v in rs.items()}
         if d.get("residual") is not None:
             res = known_keys(f"{where}.residual", d["residual"], _names(ResidualConfig))
             d["residual"] = ResidualConfig(**res)
@@ -163,6 +168,10 @@ class AgentConfig:
     def to_dict(self) -> dict[str, Any]:
         """The config as JSON (the card's ``config``)."""
         return jsonable(dataclasses.asdict(self))
+
+
+#: the keys of ``reward_shaping`` (agents.envs.SHAPING_KEYS; not imported: envs imports config)
+_SHAPING = ("distance", "kernel", "kernel_sigma", "correction")
 
 
 def _names(cls: type) -> list[str]:

@@ -3,7 +3,8 @@
 :func:`make_training_venv` builds what an agent trains on: ``n_envs`` in-process envs
 (SB3's ``DummyVecEnv``; env ``i`` gets the ``i``-th seed SB3 hands out, ``seed + i``), each
 
-    gym.make(env_id, **env_kwargs) -> [ResidualWrapper] -> [DistanceShaping] -> LeanInfo -> Monitor
+    gym.make(env_id, **env_kwargs) -> [ResidualWrapper | FeatureWrapper] -> [DistanceShaping]
+        -> [RewardTerms] -> LeanInfo -> Monitor
 
 and ``VecNormalize`` over them when the config asks for it. The wrappers are used in training
 only: the evaluation (:mod:`agents.evaluation`) runs the env's own reward and infos.
@@ -12,6 +13,7 @@ stable-baselines3 is imported inside the functions.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -23,12 +25,20 @@ from .config import AgentConfig, ResidualConfig
 __all__ = [
     "LeanInfo",
     "DistanceShaping",
+    "RewardTerms",
+    "SHAPING_KEYS",
     "make_env_fn",
     "make_training_venv",
     "training_randomize",
     "monitor_rows",
     "TRAINING_INFO_KEYS",
 ]
+
+#: the keys of ``AgentConfig.reward_shaping``: ``distance`` [1/m] (:class:`DistanceShaping`);
+#: ``kernel`` (weight), ``kernel_sigma`` [m] and ``correction`` [1/τ_max²] (:class:`RewardTerms`)
+SHAPING_KEYS = ("distance", "kernel", "kernel_sigma", "correction")
+#: the default width of the broad kernel [m]
+KERNEL_SIGMA = 1.0
 
 #: the info keys training keeps (the Monitor and the shaping read only these)
 TRAINING_INFO_KEYS = ("position_error", "heading_error", "numerical_failure")
@@ -73,27 +83,71 @@ class DistanceShaping(gym.Wrapper[Any, Any, Any, Any]):
         return obs, r, term, trunc, info
 
 
+class RewardTerms(gym.Wrapper[Any, Any, Any, Any]):
+    """Training-only reward terms added to the env's reward, per step:
+
+    * ``+ kernel · exp(−(ρ / kernel_sigma)²)``: a broad kernel of the position error ρ [m]
+      (the env's Gaussian has σ = 0.1 m: beyond ≈ 0.3 m its reward is flat, and PPO can sit on
+      the "stand still and face the reference" plateau); a gradient from any start;
+    * ``− correction · |c|²`` with ``c`` the applied residual correction
+      (``info["residual_action"]``, in τ_max units): the residual agent pays for every
+      correction, so it corrects only where that buys tracking (agents.residual, choice 4).
+    """
+
+    def __init__(
+        self,
+        env: gym.Env[Any, Any],
+        kernel: float = 0.0,
+        kernel_sigma: float = KERNEL_SIGMA,
+        correction: float = 0.0,
+    ) -> None:
+        super().__init__(env)
+        self.kernel = float(kernel)  # weight of the broad kernel (per step)
+        self.kernel_sigma = float(kernel_sigma)  # its width [m]
+        self.correction = float(correction)  # weight of |c|² [1/τ_max²]
+
+    def step(self, action: Any) -> Any:
+        obs, r, term, trunc, info = self.env.step(action)
+        err = info.get("position_error", math.nan)
+        if self.kernel and math.isfinite(err):
+            r = float(r) + self.kernel * math.exp(-((float(err) / self.kernel_sigma) ** 2))
+        c = info.get("residual_action")
+        if self.correction and c is not None:
+            r = float(r) - self.correction * float(c[0] * c[0] + c[1] * c[1])
+        return obs, r, term, trunc, info
+
+
 def make_env_fn(
     env_id: str,
     env_kwargs: Mapping[str, Any],
     residual: ResidualConfig | None,
     shaping: Mapping[str, float] | None = None,
     gamma: float = 0.99,
+    features: bool = False,
 ) -> Any:
-    """A thunk for one training env (a ``Monitor``-wrapped ``gym.make``, residual if asked)."""
+    """A thunk for one training env (a ``Monitor``-wrapped ``gym.make``, residual if asked,
+    with the tracking features if asked: :mod:`agents.features`)."""
 
     def thunk() -> Any:
         from stable_baselines3.common.monitor import Monitor
 
         import nh_envs  # noqa: F401  (registers the ids)
 
-        env = gym.make(env_id, disable_env_checker=True, **dict(env_kwargs))
-        if residual is not None:
-            from .residual import ResidualWrapper
+        from .features import wrap_agent_env
 
-            env = ResidualWrapper(env, residual.baseline, residual.scale, residual.gains)
-        if shaping:
-            env = DistanceShaping(env, float(shaping["distance"]), gamma)
+        env = gym.make(env_id, disable_env_checker=True, **dict(env_kwargs))
+        res = None if residual is None else dataclasses.asdict(residual)
+        env = wrap_agent_env(env, res, features)
+        sh = dict(shaping or {})
+        if sh.get("distance"):
+            env = DistanceShaping(env, float(sh["distance"]), gamma)
+        if sh.get("kernel") or sh.get("correction"):
+            env = RewardTerms(
+                env,
+                kernel=float(sh.get("kernel", 0.0)),
+                kernel_sigma=float(sh.get("kernel_sigma", KERNEL_SIGMA)),
+                correction=float(sh.get("correction", 0.0)),
+            )
         return Monitor(LeanInfo(env))
 
     return thunk
@@ -107,7 +161,9 @@ def make_training_venv(
 
     venv: Any = DummyVecEnv(
         [
-            make_env_fn(env_id, env_kwargs, cfg.residual, cfg.reward_shaping, gamma)
+            make_env_fn(
+                env_id, env_kwargs, cfg.residual, cfg.reward_shaping, gamma, cfg.features
+            )
             for _ in range(cfg.n_envs)
         ]
     )

@@ -1,17 +1,37 @@
 """Residual agents: a classical baseline's torque plus a bounded learned correction.
 
-``ResidualWrapper(env, baseline="backstepping", scale=0.3)`` turns an nh-envs env into one
+``ResidualWrapper(env, baseline="backstepping", scale=0.1)`` turns an nh-envs env into one
 whose action ``a ∈ [−1, 1]²`` is a *correction*::
 
-    u_k = clip(π_b(z_k) + scale · a_k, −1, 1)        (normalised torque τ / τ_max)
+    u_k = clip(π_b(z_k) + scale · D(a_k), −1, 1)        (normalised torque τ / τ_max)
 
 where ``π_b`` is the baseline (built on the env's *nominal* robot, like every baseline) run on
 the measurement ``z_k = info["measurement_vector"]`` of the last observation, and fed
-``episode_start`` at every reset. With ``a ≡ 0`` the wrapper reproduces the baseline exactly
-(tested). The observation is the env's ``"task"`` observation, unchanged.
+``episode_start`` at every reset, and ``D`` is a dead zone of half-width :data:`DEAD_ZONE`
+rescaled to stay onto ``[−1, 1]``: ``D(a) = sign(a) max(|a| − δ, 0) / (1 − δ)``.
 
+**Observation** (residual policy learning, Silver et al. 2018; Johannink et al. 2019): the
+env's ``"task"`` observation, then the baseline's action ``π_b(z_k)`` (2 entries: the agent
+sees the action it corrects), then :data:`agents.features.FEATURE_NAMES` (the leaky integral of
+the tracking error and the nominal feed-forward torque: what a classical controller uses to
+cancel a constant model error).
+
+**Staying out of the way where the baseline is exact.** Four choices, together:
+
+1. the correction is small: ``scale`` 0.1 τ_max in the shipped configs (the baseline's torques
+   on the nominal references are ≈ 0.01-0.08 τ_max; 0.3 was ten times what a +50 % payload
+   needs and let exploration noise dominate);
+2. the policy mean's output layer starts at zero (:func:`zero_action_mean`, applied by the
+   trainer to every residual run), so the untrained agent *is* the baseline, bit for bit;
+3. the dead zone ``D``: a policy mean below δ in magnitude (where learning found nothing to
+   correct, the nominal rows) applies exactly no correction, so a small drift of the mean
+   cannot degrade the baseline;
+4. a training-only penalty ``−k_c |scale · D(a)|²`` on the applied correction
+   (``reward_shaping: {correction: k_c}``, :class:`agents.envs.CorrectionPenalty`).
+
+With ``a ≡ 0`` the wrapper reproduces the baseline exactly (tested).
 ``info["baseline_action"]`` holds ``π_b(z_k)``; ``info["residual_action"]`` the correction
-``scale · a_k`` that was applied.
+that was applied.
 """
 
 from __future__ import annotations
@@ -23,10 +43,27 @@ import numpy as np
 
 from nh_envs.validation import real
 
-__all__ = ["ResidualWrapper", "make_residual_baseline", "MAX_SCALE"]
+from .features import FEATURE_NAMES, TrackingFeatures, extend_box
+
+__all__ = [
+    "ResidualWrapper",
+    "make_residual_baseline",
+    "zero_action_mean",
+    "dead_zone",
+    "MAX_SCALE",
+    "DEAD_ZONE",
+]
 
 #: the largest correction bound ``scale`` [fraction of the torque limit τ_max]
 MAX_SCALE = 2.0
+#: half-width δ of the correction's dead zone [fraction of ``scale``]
+DEAD_ZONE = 0.1
+
+
+def dead_zone(a: np.ndarray, delta: float = DEAD_ZONE) -> np.ndarray:
+    """``sign(a) max(|a| − δ, 0) / (1 − δ)`` of ``a`` clipped to ``[−1, 1]``."""
+    a = np.clip(a, -1.0, 1.0)
+    return (np.sign(a) * np.maximum(np.abs(a) - delta, 0.0) / (1.0 - delta)).astype(np.float32)
 
 
 def make_residual_baseline(env: Any, baseline: str, **gains: Any) -> Any:
@@ -44,15 +81,39 @@ def make_residual_baseline(env: Any, baseline: str, **gains: Any) -> Any:
     )
 
 
+def zero_action_mean(model: Any) -> None:
+    """Zero the weights and bias of the policy mean's output layer of an SB3 model (PPO's
+    ``action_net``; SAC's ``actor.mu``; TD3's last actor layer), so that the untrained residual
+    agent's deterministic correction is exactly zero."""
+    import torch
+
+    pol = model.policy
+    layers = []
+    if hasattr(pol, "action_net"):
+        layers.append(pol.action_net)
+    if hasattr(pol, "actor") and hasattr(pol.actor, "mu"):
+        mu = pol.actor.mu
+        lin = [m for m in mu.modules() if isinstance(m, torch.nn.Linear)] if mu is not None else []
+        layers.extend(lin[-1:])
+    if hasattr(pol, "actor_target") and hasattr(pol.actor_target, "mu"):
+        lin = [m for m in pol.actor_target.mu.modules() if isinstance(m, torch.nn.Linear)]
+        layers.extend(lin[-1:])
+    with torch.no_grad():
+        for layer in layers:
+            layer.weight.zero_()
+            layer.bias.zero_()
+
+
 class ResidualWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]):
     """The env's action becomes the baseline's action plus a learned correction of at most
-    ``scale`` (module docstring)."""
+    ``scale``; the observation gains the baseline's action and the tracking features (module
+    docstring)."""
 
     def __init__(
         self,
         env: gym.Env[Any, Any],
         baseline: str = "backstepping",
-        scale: float = 0.3,
+        scale: float = 0.1,
         gains: dict[str, Any] | None = None,
     ) -> None:
         super().__init__(env)
@@ -66,6 +127,8 @@ class ResidualWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray
         self.scale = float(scale)
         self.gains = dict(gains or {})
         self.baseline = make_residual_baseline(env, self.baseline_name, **self.gains)
+        self.features = TrackingFeatures(env)
+        self.observation_space = extend_box(env.observation_space, 2 + len(FEATURE_NAMES))  # type: ignore[arg-type]
         self._base_action = np.zeros(2, dtype=np.float32)
 
     def _baseline_action(self, info: dict[str, Any], episode_start: bool) -> np.ndarray:
@@ -73,25 +136,29 @@ class ResidualWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray
         act, _ = self.baseline.predict(z, episode_start=np.array([episode_start]))
         return np.asarray(act, dtype=np.float32).reshape(2)
 
+    def _observe(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        return np.concatenate([obs, self._base_action, self.features(info)]).astype(np.float32)
+
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         obs, info = self.env.reset(seed=seed, options=options)
         # the baseline is rebuilt from the (possibly randomized) nominal robot each episode
         self.baseline = make_residual_baseline(self.env, self.baseline_name, **self.gains)
+        self.features.reset()
         self._base_action = self._baseline_action(info, True)
         info["baseline_action"] = self._base_action.copy()
-        return obs, info
+        return self._observe(obs, info), info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a = np.asarray(action, dtype=np.float32).reshape(2)
         if not np.all(np.isfinite(a)):
             raise ValueError(f"residual action must be finite, got {action!r}")
-        correction = self.scale * np.clip(a, -1.0, 1.0)
+        correction = self.scale * dead_zone(a)
         total = np.clip(self._base_action + correction, -1.0, 1.0)
         obs, reward, terminated, truncated, info = self.env.step(total)
         if "measurement_vector" in info:  # absent after a numerical failure
             self._base_action = self._baseline_action(info, False)
         info["baseline_action"] = self._base_action.copy()
         info["residual_action"] = correction
-        return obs, float(reward), terminated, truncated, info
+        return self._observe(obs, info), float(reward), terminated, truncated, info

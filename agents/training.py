@@ -26,6 +26,7 @@ from .card import RunResult, plot_learning_curve, write_card
 from .config import AgentConfig, TrainArgs, resolve_run
 from .envs import make_training_venv, monitor_rows, training_randomize
 from .evaluation import evaluate_scenarios, snapshot_policy
+from .residual import zero_action_mean
 
 __all__ = ["train", "TrainArgs"]
 
@@ -48,6 +49,8 @@ def train(args: TrainArgs) -> Path:
     gamma = float(cfg.hyperparams.get("gamma", 0.99))
     venv = make_training_venv(args.env, env_kwargs, cfg, gamma)
     model = build_model(cfg, venv, args.seed, tb)
+    if cfg.residual is not None:  # the untrained residual agent is its baseline (residual.py)
+        zero_action_mean(model)
     history: list[dict[str, Any]] = []
     ckdir = Path(args.checkpoint_dir) if args.checkpoint_dir else out / "checkpoints"
     callbacks = make_callbacks(venv, cfg, args.env, env_kwargs, task, ckdir, history)

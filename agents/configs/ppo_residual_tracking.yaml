@@ -1,11 +1,13 @@
-# Residual PPO correcting backstepping (agents.residual.ResidualWrapper, correction <= 0.3 τ_max)
-# under payload, geometry and slip randomization. The shipped agent `residual_backstepping`.
+# Residual PPO correcting backstepping (agents.residual.ResidualWrapper: correction <= 0.1 τ_max
+# with a dead zone, the baseline's action and the tracking features in the observation, the
+# policy mean's output layer zero at the start) under payload, geometry, friction, slip and
+# disturbance randomization. The shipped agent `residual_backstepping` (median of 3 seeds).
+# History: scale 0.3 without the baseline's action or the features in the observation tracked
+# the nominal rows ≈ 1 mm worse than backstepping alone (≈ 0.01 mm).
 algo: ppo
-timesteps: 300000
+timesteps: 400000
 n_envs: 8
-# a second run with scale 0.1 (log_std_init -1.0) was worse where it matters (low grip 12 mm vs
-# 6.4 mm) and not better where backstepping is exact (nominal spline 3.9 mm vs 3.6 mm).
-residual: {baseline: backstepping, scale: 0.3}
+residual: {baseline: backstepping, scale: 0.1}
 env_kwargs:
   reference: random_spline
   duration: 20.0
@@ -15,17 +17,17 @@ env_kwargs:
     radius: [0.8, 2.0]
     scale: [1.0, 2.0]
     extent: [2.0, 3.5]
-    init_position: [0.0, 0.3]
-    init_heading: [0.0, 0.3]
-    payload: [1.0, 1.6]            # a payload the nominal model does not know
+    init_position: [0.0, 0.2]
+    init_heading: [0.0, 0.2]
+    payload: [1.0, 2.0]            # a payload the nominal model does not know
     wheel_radius: [0.88, 1.12]
     half_track: [0.88, 1.12]
-    viscous_friction: [0.0, 0.02]
+    viscous_friction: [0.0, 0.03]
     coulomb_friction: [0.0, 0.12]
     plant: [rigid, flexible]
     epsilon: [1.0e-4, 1.0e-2]      # slip
     grip: [0.3, 1.0]
-    disturbance: [0.0, 1.0]
+    disturbance: [0.0, 0.3]
 hyperparams:
   n_steps: 256
   batch_size: 256
@@ -38,15 +40,19 @@ hyperparams:
   max_grad_norm: 0.5
   policy_kwargs:
     net_arch: [128, 128]
-    log_std_init: -1.5             # start close to the baseline (σ ≈ 0.22 of the 0.3 scale)
+    log_std_init: -1.5             # σ ≈ 0.22: exploration mostly beyond the dead zone (0.1)
 normalize: {enabled: true, norm_obs: true, norm_reward: true}
+# pay for the correction (agents.envs.RewardTerms): |c|² = 0.01 (c = 0.1 τ_max on both
+# wheels) costs 0.02 per step, less than a 1 mm better tracking earns (the env's sharp term)
+reward_shaping: {correction: 1.0}
 eval:
   freq: 100000
-  episodes: 4
+  episodes: 2
   scenarios:
-    heldout: {}
-    spline_nominal: {randomize: null, reference: random_spline, seed: 3}
+    lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0}
     payload_lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0, mismatch: {mass: 1.5, inertia: 1.5}}
+    geometry_circle: {randomize: null, reference: circle, radius: 1.0, speed: 0.5, mismatch: {wheel_radius: 0.9, half_track: 1.1}}
+    friction_lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0, friction: {viscous: 0.02, coulomb: 0.1}}
     flex_lowgrip: {randomize: null, reference: lemniscate, scale: 1.5, period: 15.0, plant: flexible, epsilon: 1.0e-2, grip: 0.3}
   baselines: [backstepping]
-checkpoint_freq: 100000
+checkpoint_freq: 0
