@@ -161,9 +161,7 @@ def make_training_venv(
 
     venv: Any = DummyVecEnv(
         [
-            make_env_fn(
-                env_id, env_kwargs, cfg.residual, cfg.reward_shaping, gamma, cfg.features
-            )
+            make_env_fn(env_id, env_kwargs, cfg.residual, cfg.reward_shaping, gamma, cfg.features)
             for _ in range(cfg.n_envs)
         ]
     )

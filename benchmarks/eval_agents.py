@@ -10,7 +10,6 @@ evaluation seeds (first N of them). Runs one process (CPU is shared).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import sys
@@ -27,17 +26,34 @@ def actuation_rows() -> list[Any]:
     lem = {"reference": "lemniscate", "scale": 1.5, "period": 30.0, "duration": 20.0}
     fast = {"reference": "lemniscate", "scale": 1.5, "period": 15.0, "duration": 20.0}
     return [
-        Scenario("delay_lemniscate", "nh_envs/Tracking-v0", {**lem, "action_delay": True},
-                 group="actuation", description="one-step actuator delay"),
-        Scenario("payload2_lemniscate", "nh_envs/Tracking-v0",
-                 {**lem, "mismatch": {"mass": 2.0, "inertia": 2.0}},
-                 group="actuation", description="payload x 2"),
-        Scenario("lowgrip_eps1e-2", "nh_envs/Tracking-v0",
-                 {**fast, "plant": "flexible", "epsilon": 1e-2, "grip": 0.3},
-                 group="actuation", description="grip 0.3 at eps 1e-2"),
-        Scenario("noise10_lemniscate", "nh_envs/Tracking-v0",
-                 {**lem, "noise": {"pose": 0.05, "wheel_speeds": 0.5}},
-                 group="actuation", description="pose noise x 10"),
+        Scenario(
+            "delay_lemniscate",
+            "nh_envs/Tracking-v0",
+            {**lem, "action_delay": True},
+            group="actuation",
+            description="one-step actuator delay",
+        ),
+        Scenario(
+            "payload2_lemniscate",
+            "nh_envs/Tracking-v0",
+            {**lem, "mismatch": {"mass": 2.0, "inertia": 2.0}},
+            group="actuation",
+            description="payload x 2",
+        ),
+        Scenario(
+            "lowgrip_eps1e-2",
+            "nh_envs/Tracking-v0",
+            {**fast, "plant": "flexible", "epsilon": 1e-2, "grip": 0.3},
+            group="actuation",
+            description="grip 0.3 at eps 1e-2",
+        ),
+        Scenario(
+            "noise10_lemniscate",
+            "nh_envs/Tracking-v0",
+            {**lem, "noise": {"pose": 0.05, "wheel_speeds": 0.5}},
+            group="actuation",
+            description="pose noise x 10",
+        ),
     ]
 
 
@@ -87,15 +103,28 @@ def main(argv: list[str] | None = None) -> int:
         for name in a.policies:
             pol = resolve(name)
             seeds = sc.seeds[: a.seeds]
-            res = evaluate(pol, sc.env_id, dict(sc.env_kwargs), episodes=len(seeds),
-                           seed=seeds[0], keep_series=False, scenario=sc.name, errors="record")
+            res = evaluate(
+                pol,
+                sc.env_id,
+                dict(sc.env_kwargs),
+                episodes=len(seeds),
+                seed=seeds[0],
+                keep_series=False,
+                scenario=sc.name,
+                errors="record",
+            )
             ms = res.metrics()
-            row = {k: float(np.mean([m[k] for m in ms])) if ms else math.nan
-                   for k in ("rmse_pos_ss", "torque_rate", "failed")}
+            row = {
+                k: float(np.mean([m[k] for m in ms])) if ms else math.nan
+                for k in ("rmse_pos_ss", "torque_rate", "failed")
+            }
             row["group"] = sc.group
             result.setdefault(sc.name, {})[name] = row
-            print(f"{sc.name:28s} {sc.group:11s} {name:40s} rmse_ss {1e3*row['rmse_pos_ss']:9.3f} mm"
-                  f"  rate {row['torque_rate']:.3f} failed {row['failed']:.2f}", flush=True)
+            print(
+                f"{sc.name:28s} {sc.group:11s} {name:40s} rmse_ss {1e3 * row['rmse_pos_ss']:9.3f} mm"
+                f"  rate {row['torque_rate']:.3f} failed {row['failed']:.2f}",
+                flush=True,
+            )
     if a.json:
         with open(a.json, "w") as fh:
             json.dump(result, fh, indent=1)

@@ -230,12 +230,13 @@ def test_cli_trains_and_records_the_command(tmp_path):
     assert not (out / "checkpoints").exists()
 
 
-def _residual_vs_baseline(kw, steps=150):
+def _residual_vs_baseline(kw, steps=150, baseline="backstepping", correction=None):
+    """The residual env under ``correction`` (default: a ≡ 0) against the baseline alone."""
     from baselines.base import make_baseline
 
-    env = ResidualWrapper(gym.make("nh_envs/Tracking-v0", **kw), "backstepping", scale=0.3)
+    env = ResidualWrapper(gym.make("nh_envs/Tracking-v0", **kw), baseline, scale=0.3)
     ref = gym.make("nh_envs/Tracking-v0", observation="measurement", **kw)
-    base = make_baseline("backstepping", ref)
+    base = make_baseline(baseline, ref)
     obs_r, info_r = env.reset(seed=7)
     obs_b, info_b = ref.reset(seed=7)
     start = np.ones(1, bool)
@@ -243,7 +244,8 @@ def _residual_vs_baseline(kw, steps=150):
         a_b, _ = base.predict(obs_b[None], episode_start=start)
         start = np.zeros(1, bool)
         np.testing.assert_array_equal(info_r["baseline_action"], a_b[0])
-        obs_r, _, t1, tr1, info_r = env.step(np.zeros(2))
+        a_r = np.zeros(2) if correction is None else correction(obs_r)
+        obs_r, _, t1, tr1, info_r = env.step(a_r)
         obs_b, _, t2, tr2, info_b = ref.step(a_b[0])
         np.testing.assert_array_equal(info_r["measurement_vector"], info_b["measurement_vector"])
         assert (t1, tr1) == (t2, tr2)
@@ -252,8 +254,13 @@ def _residual_vs_baseline(kw, steps=150):
     return env
 
 
-def test_residual_with_zero_correction_is_the_baseline():
-    env = _residual_vs_baseline({"reference": "circle", "mismatch": {"mass": 1.4}})
+@pytest.mark.parametrize("baseline", ["backstepping", "kinematic_pi"])
+def test_residual_with_zero_correction_is_the_baseline(baseline):
+    env = _residual_vs_baseline({"reference": "circle", "mismatch": {"mass": 1.4}}, 150, baseline)
+    # a correction inside the dead zone applies nothing either
+    _residual_vs_baseline(
+        {"reference": "lemniscate"}, 100, baseline, lambda o: np.array([0.09, -0.09])
+    )
     _residual_vs_baseline(
         {
             "randomize": {
@@ -261,7 +268,9 @@ def test_residual_with_zero_correction_is_the_baseline():
                 "wheel_radius": [0.9, 1.1],
                 "reference": ["random_spline", "circle"],
             }
-        }
+        },
+        150,
+        baseline,
     )
     # a correction moves the torque by at most scale · τ_max per wheel
     env.reset(seed=1)
@@ -281,6 +290,29 @@ def test_residual_agent_trains_loads_and_wraps(tmp_path):
     assert pol.residual == {"baseline": "backstepping", "scale": 0.2, "gains": {}}
     wrapped = pol.wrap_env(gym.make("nh_envs/Tracking-v0", **ENV_KW))
     assert isinstance(wrapped, ResidualWrapper) and wrapped.scale == 0.2
+    assert pol.model.observation_space.shape == wrapped.observation_space.shape
+
+
+@pytest.mark.parametrize("baseline", ["backstepping", "kinematic_pi"])
+def test_untrained_residual_agent_is_its_baseline(baseline):
+    """The trainer zeroes the policy mean's output layer: at initialisation the residual
+    agent's deterministic correction is exactly zero, so it reproduces its baseline."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from agents.residual import zero_action_mean
+
+    kw = {"reference": "lemniscate", "mismatch": {"mass": 1.5, "inertia": 1.5}}
+    venv = DummyVecEnv(
+        [lambda: ResidualWrapper(gym.make("nh_envs/Tracking-v0", **kw), baseline, 0.1)]
+    )
+    model = PPO("MlpPolicy", venv, seed=0, device="cpu", policy_kwargs={"net_arch": [16]})
+    zero_action_mean(model)
+
+    def correction(obs):
+        return model.predict(obs[None], deterministic=True)[0][0]
+
+    _residual_vs_baseline(kw, 200, baseline, correction)
 
 
 def test_imports_stay_light():
@@ -291,6 +323,29 @@ def test_imports_stay_light():
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+SEEDED_AGENTS = ("residual_backstepping", "residual_kinematic_pi")
+
+
+@pytest.mark.parametrize("name", SEEDED_AGENTS)
+def test_shipped_agent_reproduces_its_card(name):
+    """Loaded with agents.load, the shipped agent reaches its card's final_eval (within 10 %
+    or 0.05 mm) on the card's evaluation scenarios and seeds."""
+    from agents.config import AgentConfig
+    from agents.evaluation import evaluate_scenarios
+
+    if name not in agents.shipped():
+        pytest.skip(f"{name} is not shipped")
+    pol = agents.load(name)
+    card = pol.card
+    cfg = AgentConfig.from_dict(card["config"])
+    got = evaluate_scenarios(pol, card["env_id"], card["env_kwargs"], cfg.eval)
+    for sc, row in card["final_eval"].items():
+        want, have = row["rmse_pos_ss"], got[sc]["rmse_pos_ss"]
+        assert have == pytest.approx(want, rel=0.1, abs=5e-5), (sc, have, want)
+        assert got[sc]["failed"] <= row["failed"]
+    assert card["seeds"] and card["shipped_seed"] in [int(s) for s in card["seeds"]]
 
 
 def test_shipped_agents_load_and_run_the_smoke_suite():
