@@ -3,12 +3,14 @@
 ``ResidualWrapper(env, baseline="backstepping", scale=0.1)`` turns an nh-envs env into one
 whose action ``a ∈ [−1, 1]²`` is a *correction*::
 
-    u_k = clip(π_b(z_k) + scale · D(a_k), −1, 1)        (normalised torque τ / τ_max)
+    u_k = clip(π_b(z_k) + scale · g(ρ_k) · D(a_k), −1, 1)     (normalised torque τ / τ_max)
 
 where ``π_b`` is the baseline (built on the env's *nominal* robot, like every baseline) run on
 the measurement ``z_k = info["measurement_vector"]`` of the last observation, and fed
-``episode_start`` at every reset, and ``D`` is a dead zone of half-width :data:`DEAD_ZONE`
-rescaled to stay onto ``[−1, 1]``: ``D(a) = sign(a) max(|a| − δ, 0) / (1 − δ)``.
+``episode_start`` at every reset; ``D`` is a dead zone of half-width :data:`DEAD_ZONE`
+rescaled to stay onto ``[−1, 1]``: ``D(a) = sign(a) max(|a| − δ, 0) / (1 − δ)``; and
+``g(ρ) = min(1, ρ / ρ_g)`` is an error gate on the *measured* position error ``ρ_k`` (the
+distance from the measured pose to the reference in ``z_k``), ρ_g = :data:`GATE_RHO`.
 
 **Observation** (residual policy learning, Silver et al. 2018; Johannink et al. 2019): the
 env's ``"task"`` observation, then the baseline's action ``π_b(z_k)`` (2 entries: the agent
@@ -18,15 +20,20 @@ cancel a constant model error).
 
 **Staying out of the way where the baseline is exact.** Four choices, together:
 
-1. the correction is small: ``scale`` 0.1 τ_max in the shipped configs (the baseline's torques
+1. the error gate ``g``: where the baseline tracks to well under ρ_g = 2 mm (backstepping
+   on the nominal rows: ≈ 0.01 mm) the correction is scaled down in proportion, whatever the
+   policy outputs; where the baseline leaves an error (a payload, slip, friction) the gate
+   opens. A first design without the gate (dead zone, zero start, penalty only) drifted
+   after 150k steps to 1.3 mm on the nominal lemniscate (backstepping 0.007 mm);
+2. the correction is small: ``scale`` 0.1 τ_max in the shipped configs (the baseline's torques
    on the nominal references are ≈ 0.01-0.08 τ_max; 0.3 was ten times what a +50 % payload
    needs and let exploration noise dominate);
-2. the policy mean's output layer starts at zero (:func:`zero_action_mean`, applied by the
+3. the policy mean's output layer starts at zero (:func:`zero_action_mean`, applied by the
    trainer to every residual run), so the untrained agent *is* the baseline, bit for bit;
-3. the dead zone ``D``: a policy mean below δ in magnitude (where learning found nothing to
+4. the dead zone ``D``: a policy mean below δ in magnitude (where learning found nothing to
    correct, the nominal rows) applies exactly no correction, so a small drift of the mean
    cannot degrade the baseline;
-4. a training-only penalty ``−k_c |scale · D(a)|²`` on the applied correction
+5. a training-only penalty ``−k_c |scale · D(a)|²`` on the applied correction
    (``reward_shaping: {correction: k_c}``, :class:`agents.envs.CorrectionPenalty`).
 
 With ``a ≡ 0`` the wrapper reproduces the baseline exactly (tested).
@@ -36,6 +43,7 @@ that was applied.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -52,12 +60,15 @@ __all__ = [
     "dead_zone",
     "MAX_SCALE",
     "DEAD_ZONE",
+    "GATE_RHO",
 ]
 
 #: the largest correction bound ``scale`` [fraction of the torque limit τ_max]
 MAX_SCALE = 2.0
 #: half-width δ of the correction's dead zone [fraction of ``scale``]
 DEAD_ZONE = 0.1
+#: the error gate's full-open position error ρ_g [m]
+GATE_RHO = 2e-3
 
 
 def dead_zone(a: np.ndarray, delta: float = DEAD_ZONE) -> np.ndarray:
@@ -130,6 +141,14 @@ class ResidualWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray
         self.features = TrackingFeatures(env)
         self.observation_space = extend_box(env.observation_space, 2 + len(FEATURE_NAMES))  # type: ignore[arg-type]
         self._base_action = np.zeros(2, dtype=np.float32)
+        self._gate = 0.0
+        names = list(env.unwrapped.measurement_names)  # type: ignore[attr-defined]
+        self._rho_idx = [names.index(n) for n in ("x", "y", "ref_x", "ref_y")]
+
+    def _measured_gate(self, info: dict[str, Any]) -> float:
+        """``g(ρ) = min(1, ρ / ρ_g)`` of the measured position error (module docstring)."""
+        x, y, xr, yr = (float(info["measurement_vector"][i]) for i in self._rho_idx)
+        return min(1.0, math.hypot(xr - x, yr - y) / GATE_RHO)
 
     def _baseline_action(self, info: dict[str, Any], episode_start: bool) -> np.ndarray:
         z = np.asarray(info["measurement_vector"], dtype=np.float32)[None, :]
@@ -147,6 +166,7 @@ class ResidualWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray
         self.baseline = make_residual_baseline(self.env, self.baseline_name, **self.gains)
         self.features.reset()
         self._base_action = self._baseline_action(info, True)
+        self._gate = self._measured_gate(info)
         info["baseline_action"] = self._base_action.copy()
         return self._observe(obs, info), info
 
@@ -154,11 +174,12 @@ class ResidualWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray
         a = np.asarray(action, dtype=np.float32).reshape(2)
         if not np.all(np.isfinite(a)):
             raise ValueError(f"residual action must be finite, got {action!r}")
-        correction = self.scale * dead_zone(a)
+        correction = (self.scale * self._gate) * dead_zone(a)
         total = np.clip(self._base_action + correction, -1.0, 1.0)
         obs, reward, terminated, truncated, info = self.env.step(total)
         if "measurement_vector" in info:  # absent after a numerical failure
             self._base_action = self._baseline_action(info, False)
+            self._gate = self._measured_gate(info)
         info["baseline_action"] = self._base_action.copy()
         info["residual_action"] = correction
         return self._observe(obs, info), float(reward), terminated, truncated, info

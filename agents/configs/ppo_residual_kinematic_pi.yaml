@@ -3,7 +3,7 @@
 # policy mean's output layer zero at the start) under payload, geometry, friction, slip and
 # disturbance randomization. The shipped agent `residual_kinematic_pi` (median of 3 seeds).
 algo: ppo
-timesteps: 400000
+timesteps: 150000
 n_envs: 8
 residual: {baseline: kinematic_pi, scale: 0.1}
 env_kwargs:
@@ -42,9 +42,9 @@ hyperparams:
 normalize: {enabled: true, norm_obs: true, norm_reward: true}
 # pay for the correction (agents.envs.RewardTerms): |c|² = 0.01 (c = 0.1 τ_max on both
 # wheels) costs 0.02 per step, less than a 1 mm better tracking earns (the env's sharp term)
-reward_shaping: {correction: 1.0}
+reward_shaping: {correction: 2.0}
 eval:
-  freq: 100000
+  freq: 50000
   episodes: 2
   scenarios:
     lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0}

@@ -5,7 +5,7 @@
 # History: scale 0.3 without the baseline's action or the features in the observation tracked
 # the nominal rows ≈ 1 mm worse than backstepping alone (≈ 0.01 mm).
 algo: ppo
-timesteps: 400000
+timesteps: 150000
 n_envs: 8
 residual: {baseline: backstepping, scale: 0.1}
 env_kwargs:
@@ -44,9 +44,9 @@ hyperparams:
 normalize: {enabled: true, norm_obs: true, norm_reward: true}
 # pay for the correction (agents.envs.RewardTerms): |c|² = 0.01 (c = 0.1 τ_max on both
 # wheels) costs 0.02 per step, less than a 1 mm better tracking earns (the env's sharp term)
-reward_shaping: {correction: 1.0}
+reward_shaping: {correction: 2.0}
 eval:
-  freq: 100000
+  freq: 50000
   episodes: 2
   scenarios:
     lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0}
