@@ -1,5 +1,5 @@
 # Residual PPO correcting backstepping (agents.residual.ResidualWrapper: correction <= 0.1 τ_max
-# with a dead zone, the baseline's action and the tracking features in the observation, the
+# behind an error gate and a dead zone, the baseline's action and the tracking features in the observation, the
 # policy mean's output layer zero at the start) under payload, geometry, friction, slip and
 # disturbance randomization. The shipped agent `residual_backstepping` (median of 3 seeds).
 # History: scale 0.3 without the baseline's action or the features in the observation tracked
@@ -42,8 +42,9 @@ hyperparams:
     net_arch: [128, 128]
     log_std_init: -1.5             # σ ≈ 0.22: exploration mostly beyond the dead zone (0.1)
 normalize: {enabled: true, norm_obs: true, norm_reward: true}
-# pay for the correction (agents.envs.RewardTerms): |c|² = 0.01 (c = 0.1 τ_max on both
-# wheels) costs 0.02 per step, less than a 1 mm better tracking earns (the env's sharp term)
+# pay for the correction (agents.envs.RewardTerms): 2 |c|², i.e. 0.04 per step at the bound
+# c = 0.1 τ_max on both wheels, 4e-4 at 0.01 τ_max (what a +50 % payload needs), less than a
+# 1 mm better tracking earns (≈ 0.02 per step from the env's sharp term)
 reward_shaping: {correction: 2.0}
 eval:
   freq: 50000
