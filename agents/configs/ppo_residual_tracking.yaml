@@ -1,6 +1,6 @@
-# Residual PPO correcting backstepping (agents.residual.ResidualWrapper: correction <= 0.1 τ_max
-# behind an error gate and a dead zone, the baseline's action and the tracking features in the observation, the
-# policy mean's output layer zero at the start) under payload, geometry, friction, slip and
+# Residual PPO correcting backstepping (agents.residual.ResidualWrapper: correction
+# <= 0.1 τ_max behind an error gate and a dead zone; the baseline's action and the tracking
+# features in the observation; the policy mean's output layer zero at the start) under payload, geometry, friction, slip and
 # disturbance randomization. The shipped agent `residual_backstepping` (median of 3 seeds).
 # History: scale 0.3 without the baseline's action or the features in the observation tracked
 # the nominal rows ≈ 1 mm worse than backstepping alone (≈ 0.01 mm).
@@ -42,10 +42,13 @@ hyperparams:
     net_arch: [128, 128]
     log_std_init: -1.5             # σ ≈ 0.22: exploration mostly beyond the dead zone (0.1)
 normalize: {enabled: true, norm_obs: true, norm_reward: true}
-# pay for the correction (agents.envs.RewardTerms): 2 |c|², i.e. 0.04 per step at the bound
-# c = 0.1 τ_max on both wheels, 4e-4 at 0.01 τ_max (what a +50 % payload needs), less than a
-# 1 mm better tracking earns (≈ 0.02 per step from the env's sharp term)
-reward_shaping: {correction: 2.0}
+# pay for the correction (agents.envs.RewardTerms): 10 |c|², i.e. 0.2 per step at the bound
+# c = 0.1 τ_max on both wheels, 2e-3 at 0.01 τ_max (what a +50 % payload needs), less than a
+# 1 mm better tracking earns (≈ 0.02 per step from the env's sharp term). Weight 2 (3 seeds,
+# 150k steps) was better than backstepping on 13 of 18 perturbed rows but up to 0.17 mm worse
+# on the circles, where backstepping is exact; weight 10 keeps every reference row within
+# 0.03 mm of backstepping (suite numbers in the branch report).
+reward_shaping: {correction: 10.0}
 eval:
   freq: 50000
   episodes: 2
