@@ -1,7 +1,7 @@
 # Residual PPO correcting backstepping (agents.residual.ResidualWrapper: correction
 # <= 0.1 τ_max behind an error gate and a dead zone; the baseline's action and the tracking
-# features in the observation; the policy mean's output layer zero at the start) under payload, geometry, friction, slip and
-# disturbance randomization. The shipped agent `residual_backstepping` (median of 3 seeds).
+# features in the observation; the policy mean's output layer zero at the start) under
+# payload, geometry, friction, slip and disturbance randomization. The shipped agent `residual_backstepping` (median of 3 seeds).
 # History: scale 0.3 without the baseline's action or the features in the observation tracked
 # the nominal rows ≈ 1 mm worse than backstepping alone (≈ 0.01 mm).
 algo: ppo
