@@ -1,7 +1,8 @@
 # Residual PPO correcting kinematic_pi (agents.residual.ResidualWrapper: correction
 # <= 0.1 τ_max behind an error gate and a dead zone; the baseline's action and the tracking
 # features in the observation; the policy mean's output layer zero at the start) under
-# payload, geometry, friction, slip and disturbance randomization. The shipped agent `residual_kinematic_pi` (median of 3 seeds).
+# payload, geometry, friction, slip and disturbance randomization. The shipped agent
+# `residual_kinematic_pi` (median of 3 seeds).
 algo: ppo
 timesteps: 150000
 n_envs: 8
