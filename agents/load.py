@@ -151,17 +151,16 @@ class AgentPolicy:
         )
 
     def wrap_env(self, env: Any) -> Any:
-        """The env the agent acts on: the residual wrapper for a residual agent, else ``env``."""
-        if not self.residual:
+        """The env the agent acts on, rebuilt from its card: the residual wrapper for a
+        residual agent, the feature wrapper for an agent trained with ``features: true``, else
+        ``env`` (:func:`agents.residual.wrap_agent_env`)."""
+        config = self.card.get("config")
+        features = bool(isinstance(config, dict) and config.get("features"))
+        if not self.residual and not features:
             return env
-        from .residual import ResidualWrapper
+        from .residual import wrap_agent_env
 
-        return ResidualWrapper(
-            env,
-            self.residual["baseline"],
-            float(self.residual["scale"]),
-            gains=self.residual.get("gains") or None,
-        )
+        return wrap_agent_env(env, self.residual, features)
 
     def __repr__(self) -> str:
         kind = f"residual {self.residual['baseline']}" if self.residual else "agent"

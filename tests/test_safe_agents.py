@@ -351,7 +351,13 @@ def test_weights_and_statistics_must_fit_the_card(tmp_path):
 
 def test_shipped_agents_are_safe_and_act_as_before_the_export():
     ships = agents.shipped()
-    assert sorted(ships) == ["ppo_parking", "ppo_tracking", "residual_backstepping", "sac_tracking"]
+    assert sorted(ships) == [
+        "ppo_parking",
+        "ppo_tracking",
+        "residual_backstepping",
+        "residual_kinematic_pi",
+        "sac_tracking",
+    ]
     fixture = np.load(FIXTURE, allow_pickle=False)
     for name, path in ships.items():
         assert not (path / "model.zip").exists() and not (path / "vecnormalize.pkl").exists()
