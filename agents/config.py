@@ -14,8 +14,9 @@ Seeds: training env ``i`` is seeded ``seed + i``; evaluation episodes use ``eval
 ``vec_env`` picks what the training envs run in (:func:`agents.envs.make_training_venv`):
 ``native`` (:class:`agents.vec_env.NativeVecEnv`, nh-envs' batched vector env) or ``dummy``
 (SB3's ``DummyVecEnv`` of single envs); left out, :func:`resolve_run` sets
-:func:`default_vec_env` (native for the rigid and flexible plants, faster: see
-``benchmarks/bench_training.py``; dummy for the pymunk plant and residual agents).
+:func:`default_vec_env` (native for the rigid and flexible plants from
+:data:`NATIVE_MIN_ENVS` envs on, where it is faster: see ``benchmarks/bench_training.py``;
+dummy below that, for the pymunk plant and for residual agents).
 """
 
 from __future__ import annotations
@@ -311,7 +312,8 @@ def resolve_run(args: TrainArgs) -> tuple[AgentConfig, dict[str, Any], str]:
     if cfg.vec_env is None:
         per_env = over.get("residual", cfg.residual) is not None or bool(cfg.features)
         per_env = per_env or bool(set(cfg.reward_shaping or {}) - {"distance"})
-        over["vec_env"] = default_vec_env(args.env, env_kwargs, per_env)
+        n_envs = int(over.get("n_envs", cfg.n_envs))
+        over["vec_env"] = default_vec_env(args.env, env_kwargs, per_env, n_envs)
     cfg = dataclasses.replace(cfg, **over)
     return cfg, env_kwargs, task
 
@@ -366,10 +368,19 @@ def check_out_dir(out: str, outputs: list[str], overwrite: bool = False) -> None
     )
 
 
-def default_vec_env(env_id: str, env_kwargs: Mapping[str, Any], residual: bool) -> str:
-    """``"native"`` for the rigid and flexible plants (the faster, ``benchmarks/
-    bench_training.py``), ``"dummy"`` for the pymunk plant (stepped one robot at a time either
-    way) and for residual agents (the residual wrapper runs a baseline per env)."""
+#: from this many envs on, the native vector env trains faster than DummyVecEnv (PPO steps/s,
+#: ``benchmarks/bench_training.py --quick`` on 2 cores: 0.77 against 0.84 x Pendulum at 8
+#: envs, 0.98 against 0.82 at 64)
+NATIVE_MIN_ENVS = 32
+
+
+def default_vec_env(
+    env_id: str, env_kwargs: Mapping[str, Any], residual: bool, n_envs: int = NATIVE_MIN_ENVS
+) -> str:
+    """``"native"`` for the rigid and flexible plants with at least :data:`NATIVE_MIN_ENVS`
+    envs (where it is the faster, ``benchmarks/bench_training.py``), ``"dummy"`` below that,
+    for the pymunk plant (stepped one robot at a time either way) and for residual agents (the
+    residual wrapper runs a baseline per env)."""
     import nh_envs
 
     plants = {str(env_kwargs.get("plant", nh_envs.ENV_IDS[env_id].get("plant", "rigid")))}
@@ -377,7 +388,7 @@ def default_vec_env(env_id: str, env_kwargs: Mapping[str, Any], residual: bool) 
     if isinstance(randomize, Mapping) and randomize.get("plant") is not None:
         drawn = randomize["plant"]
         plants |= {drawn} if isinstance(drawn, str) else {str(p) for p in drawn}
-    if residual or not plants <= {"rigid", "flexible"}:
+    if residual or not plants <= {"rigid", "flexible"} or n_envs < NATIVE_MIN_ENVS:
         return "dummy"
     return "native"
 

@@ -209,8 +209,10 @@ def _cfg(**kw):
 def test_training_venv_choice():
     # PathFollowing has no shipped config: the defaults
     args = TrainArgs(algo="ppo", env="nh_envs/PathFollowing-v0", env_kwargs={"duration": 0.5})
+    assert resolve_run(args)[0].vec_env == "dummy"  # 8 envs: DummyVecEnv is the faster there
+    args = dataclasses.replace(args, n_envs=64)
     cfg, kw, _ = resolve_run(args)
-    assert cfg.vec_env == "native"  # rigid/flexible: the faster adapter by default
+    assert cfg.vec_env == "native"  # rigid/flexible from 32 envs on: the faster adapter
     pym = TrainArgs(algo="ppo", env="nh_envs/ParkingObstacles-v0")
     assert resolve_run(pym)[0].vec_env == "dummy"  # the pymunk plant keeps DummyVecEnv
     res = resolve_run(dataclasses.replace(args, residual="backstepping"))[0]
