@@ -66,6 +66,7 @@ __all__ = [
     "Events",
     "ScalarEvents",
     "Plant",
+    "measured",
     "RigidPlant",
     "PLANTS",
     "make_plant",
@@ -80,6 +81,16 @@ ScalarEvents = Mapping[str, bool]
 NO_EVENTS: Mapping[str, Any] = MappingProxyType({})
 #: the most substeps per control period ``n_substeps=`` accepts (a step's cost is linear in it)
 MAX_SUBSTEPS = 10_000
+
+
+def measured(v: Any, om: Any, om_r: Any, om_l: Any, slip: Any) -> dict[str, np.ndarray]:
+    """:meth:`Plant.observe`'s dict from ``(N,)`` columns: the velocity ``(v, ω)`` of P0, the
+    wheel speeds and the ``(N, 3)`` slip velocities ``(w, s_R, s_L)``."""
+    return {
+        "velocity": np.stack([v, om], axis=-1),
+        "wheel_speeds": np.stack([om_r, om_l], axis=-1),
+        "slip": slip,
+    }
 
 
 class Plant(ABC):
@@ -280,11 +291,7 @@ class RigidPlant(Plant):
     def observe(self, state: np.ndarray, robot: Any) -> dict[str, np.ndarray]:
         v, w = state[:, rigid.V], state[:, rigid.W]
         om_r, om_l = rigid.wheel_speeds(v, w, robot)
-        return {
-            "velocity": np.stack([v, w], axis=-1),
-            "wheel_speeds": np.stack([om_r, om_l], axis=-1),
-            "slip": np.zeros((state.shape[0], 3)),
-        }
+        return measured(v, w, om_r, om_l, np.zeros((state.shape[0], 3)))
 
     def _advance_scalar(
         self,

@@ -117,7 +117,7 @@ from ..validation import positive
 from . import rigid
 from .flexible import FlexibleParams
 from .obstacles import DEFAULT_ARENA, Obstacle, footprint_size, parse_arena, parse_obstacles
-from .plant import Events, Plant, ScalarEvents
+from .plant import Events, Plant, ScalarEvents, measured
 from .tyre import Row, contact_impulse, row_params
 
 __all__ = [
@@ -446,11 +446,7 @@ class PymunkPlant(Plant):
         u, w, om = state[:, U], state[:, WLAT], state[:, OM]
         om_r, om_l = rigid.wheel_speeds(u, om, robot)
         z = np.zeros_like(u)
-        return {
-            "velocity": np.stack([u, om], axis=-1),
-            "wheel_speeds": np.stack([om_r, om_l], axis=-1),
-            "slip": np.stack([w, z, z], axis=-1),
-        }
+        return measured(u, om, om_r, om_l, np.stack([w, z, z], axis=-1))
 
     def _advance_scalar(
         self,

@@ -19,7 +19,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..bounds import StateBounds
-from ..plant import NO_EVENTS, Events, Plant, ScalarEvents
+from ..plant import NO_EVENTS, Events, Plant, ScalarEvents, measured
 from .imex import advance, step_components
 from .model import (
     OM,
@@ -88,11 +88,7 @@ class FlexiblePlant(Plant):
     def observe(self, state: np.ndarray, robot: Any) -> dict[str, np.ndarray]:
         u, w, om, om_r, om_l = (state[:, k] for k in (U, WLAT, OM, OMR, OML))
         _, s_r, s_l = slip_velocities(u, w, om, om_r, om_l, robot)
-        return {
-            "velocity": np.stack([u, om], axis=-1),
-            "wheel_speeds": np.stack([om_r, om_l], axis=-1),
-            "slip": np.stack([w, s_r, s_l], axis=-1),
-        }
+        return measured(u, om, om_r, om_l, np.stack([w, s_r, s_l], axis=-1))
 
     def _advance_scalar(
         self,
