@@ -39,6 +39,7 @@ def snapshot_policy(model: Any, venv: Any, cfg: AgentConfig, task: str, name: st
         name=name,
         tasks=(task,),
         residual=residual,
+        card={"config": {"features": cfg.features}},  # wrap_env adds the feature wrapper
     )
 
 

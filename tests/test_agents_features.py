@@ -157,3 +157,33 @@ def test_short_training_on_the_features_improves_the_reward(tmp_path):
     venv.training = False
     after = mean_reward()
     assert after > before + 1.0, (before, after)
+
+
+def test_a_pure_feature_agent_trains_evaluates_and_loads_with_its_features(tmp_path):
+    """``features: true`` end to end through ``agents.train``: the periodic and the final
+    evaluation run on the feature observation, and ``agents.load`` re-applies the wrapper."""
+    pytest.importorskip("stable_baselines3")
+    yaml = pytest.importorskip("yaml")
+    import agents
+    from nh_envs.evaluation import evaluate
+
+    cfg = {
+        "algo": "ppo",
+        "timesteps": 512,
+        "n_envs": 2,
+        "vec_env": "dummy",
+        "features": True,
+        "env_kwargs": {"duration": 1.0},
+        "hyperparams": {"n_steps": 128, "batch_size": 128, "n_epochs": 1},
+        "eval": {"freq": 256, "episodes": 1},
+        "checkpoint_freq": 0,
+    }
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(cfg))
+    out = agents.train(
+        "ppo", config=str(tmp_path / "c.yaml"), out=str(tmp_path / "run"), progress_bar=False
+    )
+    policy = agents.load(out)
+    env = policy.wrap_env(gym.make("nh_envs/Tracking-v0", duration=1.0))
+    assert isinstance(env, FeatureWrapper)
+    res = evaluate(policy, "nh_envs/Tracking-v0", {"duration": 1.0}, episodes=1)
+    assert res.episodes[0].status in ("ok", "failed")
