@@ -46,7 +46,7 @@ def ship(name: str, runs: list[Path], dest_root: Path = PRETRAINED) -> Path:
     if dest.exists():
         shutil.rmtree(dest)
     dest.mkdir(parents=True)
-    for f in ("model.zip", "vecnormalize.pkl", "learning_curve.png"):
+    for f in ("model.safetensors", "obs_normalization.npz", "learning_curve.png"):
         if (median_dir / f).is_file():
             shutil.copy2(median_dir / f, dest / f)
     seeds = {}

@@ -354,6 +354,7 @@ def test_shipped_agents_are_safe_and_act_as_before_the_export():
     assert sorted(ships) == [
         "ppo_parking",
         "ppo_tracking",
+        "ppo_tracking_features",
         "residual_backstepping",
         "residual_kinematic_pi",
         "sac_tracking",
