@@ -153,6 +153,22 @@ def providers() -> list[Provider]:
     return [Provider(ep) for ep in _entry_points()]
 
 
+def find_hook(name: str) -> tuple[Provider | None, Any, list[str]]:
+    """The first installed policy package that declares the hook ``name`` (``train``,
+    ``sweep``, ``export``): ``(provider, hook, notes)``, or ``(None, None, notes)`` with a note
+    per package whose hook could not be imported."""
+    notes: list[str] = []
+    for p in providers():
+        try:
+            hook = p.hook(name)
+        except ImportError as exc:
+            notes.append(f"{p.group}: {exc}")
+            continue
+        if hook is not None:
+            return p, hook, notes
+    return None, None, notes
+
+
 def provider(group: str, among: Sequence[Provider] | None = None) -> Provider | None:
     """The provider of ``group``, or ``None``."""
     for p in providers() if among is None else among:

@@ -35,19 +35,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
-    from ..policies import providers
+    from ..policies import find_hook
 
-    for prov in providers():
-        try:
-            export = prov.hook("export")
-        except ImportError:
-            continue
-        if export is None:
-            continue
-        ok, note = prov.status()
-        if not ok:
-            raise CLIError(f"nh-envs export needs the {prov.group} package: {note}")
-        out = export(args.src, args.out, overwrite=args.overwrite, env_id=args.env)
-        print(f"wrote {out}/ in the safe format (exported from {args.src})")
-        return 0
-    raise CLIError("no installed policy package exports agents (install nh-envs[rl])")
+    prov, export, _ = find_hook("export")
+    if prov is None:
+        raise CLIError("no installed policy package exports agents (install nh-envs[rl])")
+    ok, note = prov.status()
+    if not ok:
+        raise CLIError(f"nh-envs export needs the {prov.group} package: {note}")
+    out = export(args.src, args.out, overwrite=args.overwrite, env_id=args.env)
+    print(f"wrote {out}/ in the safe format (exported from {args.src})")
+    return 0

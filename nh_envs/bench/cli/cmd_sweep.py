@@ -40,7 +40,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from ..backends import ray_session
-    from ..policies import providers
+    from ..policies import find_hook
 
     if args.address and args.address.startswith("ray://"):
         raise CLIError(
@@ -48,16 +48,8 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
             "client its files would be written on the head node); use --address auto there"
         )
 
-    notes = []
-    for prov in providers():
-        try:
-            sweep = prov.hook("sweep")
-        except ImportError as exc:
-            notes.append(f"{prov.group}: {exc}")
-            continue
-        if sweep is not None:
-            break
-    else:
+    _, sweep, notes = find_hook("sweep")
+    if sweep is None:
         why = "; ".join(notes) or "no installed policy package declares sweep"
         raise CLIError(f"nh-envs sweep: the agents package is not available ({why})")
     with ray_session(args.address, None if args.address else args.n_jobs, what="nh-envs sweep"):

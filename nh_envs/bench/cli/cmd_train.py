@@ -15,17 +15,11 @@ _RL_HINT = "pip install 'nh-envs[rl]'"
 def run_train(rest: Sequence[str]) -> int:
     """``nh-envs train REST``: every argument goes to the trainer, ``--help`` included; its
     errors are reported by ``nh_envs.bench.cli.main`` as every command's are."""
-    from ..policies import providers
+    from ..policies import find_hook
 
-    notes = []
-    for p in providers():
-        try:
-            train = p.hook("train")
-        except ImportError as exc:
-            notes.append(f"{p.group}: {exc}")
-            continue
-        if train is not None:
-            return int(train(list(rest)) or 0)
+    _, train, notes = find_hook("train")
+    if train is not None:
+        return int(train(list(rest)) or 0)
     why = "; ".join(notes) or "no installed policy package declares train"
     raise CLIError(
         f"nh-envs train: the agents package is not available ({why}); {_RL_HINT}", EXIT_FAILURE
