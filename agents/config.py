@@ -37,6 +37,7 @@ from nh_envs.validation import (
     choice,
     integer,
     known_keys,
+    output_dir,
     positive,
     real,
 )
@@ -334,38 +335,10 @@ def train_outputs(args: TrainArgs, cfg: AgentConfig) -> list[str]:
 
 
 def check_out_dir(out: str, outputs: list[str], overwrite: bool = False) -> None:
-    """``--out`` before any work: a ``ValueError`` if it is a file, cannot be created or
-    written, or is a non-empty directory without ``overwrite`` (naming the ``outputs`` there,
-    else its entries). With ``overwrite`` a run replaces its own files and keeps the others."""
-    p = Path(out).absolute()
-    if os.path.lexists(p) and not p.is_dir():
-        raise ValueError(f"--out {out} is a file, not a directory; choose another --out")
-    if not p.is_dir():
-        ancestor = next(a for a in p.parents if os.path.lexists(a))
-        if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
-            raise ValueError(f"--out {out}: cannot create it ({ancestor} is not a writable folder)")
-        return
-    if not os.access(p, os.W_OK | os.X_OK):
-        raise ValueError(f"--out {out}: the directory is not writable")
-    for name in outputs:
-        q = p / name.rstrip("/")
-        if os.path.lexists(q) and q.is_dir() != name.endswith("/"):
-            kind = "directory" if q.is_dir() else "file"
-            raise ValueError(f"--out {out}: {q} is in the way (a {kind})")
-    entries = sorted(os.listdir(p))
-    if not entries or overwrite:
-        return
-    mine = [n for n in outputs if os.path.lexists(p / n.rstrip("/"))]
-    if mine:
-        raise ValueError(
-            f"--out {out} already holds {', '.join(mine)} (files a training run writes); pass "
-            "--overwrite to replace them (other files are kept) or choose another --out"
-        )
-    shown = ", ".join(entries[:6]) + (f" and {len(entries) - 6} more" if len(entries) > 6 else "")
-    raise ValueError(
-        f"--out {out} is not empty (it holds {shown}); pass --overwrite to write into it "
-        "(its files are kept) or choose another --out"
-    )
+    """``--out`` before any work (:func:`nh_envs.validation.output_dir`: a ``ValueError`` if it
+    is a file, cannot be created or written, or is a non-empty directory without
+    ``overwrite``). With ``overwrite`` a run replaces its own files and keeps the others."""
+    output_dir(out, outputs, overwrite=overwrite, writer="a training run")
 
 
 #: from this many envs on, the native vector env trains faster than DummyVecEnv (PPO steps/s,

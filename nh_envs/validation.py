@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from collections.abc import Iterable, Mapping, Sequence
 from numbers import Real
 from typing import Any
@@ -39,6 +40,7 @@ __all__ = [
     "choice",
     "known_keys",
     "real_fields",
+    "output_dir",
 ]
 
 
@@ -256,3 +258,65 @@ def real_fields(
             nonneg(label, v)
         else:
             real(label, v)
+
+
+def _listing(names: Sequence[str], most: int = 6) -> str:
+    """``a, b, c and 4 more``: the first ``most`` names."""
+    shown = ", ".join(names[:most])
+    return shown + (f" and {len(names) - most} more" if len(names) > most else "")
+
+
+def output_dir(
+    out: str,
+    files: Sequence[str],
+    *,
+    overwrite: bool,
+    option: str = "--out",
+    writer: str = "this command",
+) -> None:
+    """Check an output directory before any work: a ``ValueError`` if ``out`` is a file, cannot
+    be created or written, or is non-empty without ``overwrite`` (naming the ``files`` of the
+    command that are there, else the directory's entries). ``files`` are the paths the command
+    writes, relative to ``out`` (``plots/x.png``; a trailing ``/`` marks a directory). With
+    ``overwrite`` the command replaces its own files and leaves every other file alone."""
+    path = os.path.abspath(out)
+    if os.path.lexists(path) and not os.path.isdir(path):
+        raise ValueError(f"{option} {out} is a file, not a directory; choose another {option}")
+    if not os.path.isdir(path):
+        parent = os.path.dirname(path)
+        while not os.path.lexists(parent) and os.path.dirname(parent) != parent:
+            parent = os.path.dirname(parent)
+        if not os.path.isdir(parent):
+            raise ValueError(
+                f"{option} {out}: cannot create it, {parent} is a file, not a directory"
+            )
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise ValueError(f"{option} {out}: cannot create it, {parent} is not writable")
+        return
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise ValueError(f"{option} {out}: the directory is not writable")
+    for rel in files:  # a directory where a file goes, or a file where a directory goes
+        is_dir = rel.endswith("/")
+        parts = rel.rstrip("/").split("/")
+        for i in range(1, len(parts) + (1 if is_dir else 0)):
+            sub = os.path.join(path, *parts[:i])
+            if os.path.lexists(sub) and not os.path.isdir(sub):
+                raise ValueError(f"{option} {out}: {sub} is in the way (a file, not a directory)")
+        if not is_dir and os.path.isdir(os.path.join(path, *parts)):
+            where = os.path.join(out, rel)
+            raise ValueError(
+                f"{option} {out}: {where} is a directory, not a file: it is in the way"
+            )
+    entries = sorted(os.listdir(path))
+    if not entries or overwrite:
+        return
+    mine = [r for r in files if os.path.lexists(os.path.join(path, *r.rstrip("/").split("/")))]
+    if mine:
+        raise ValueError(
+            f"{option} {out} already holds {_listing(mine)} (files {writer} writes); pass "
+            f"--overwrite to replace them (other files are kept) or choose another {option}"
+        )
+    raise ValueError(
+        f"{option} {out} is not empty (it holds {_listing(entries)}); pass --overwrite to write "
+        f"into it (its files are kept) or choose another {option}"
+    )
