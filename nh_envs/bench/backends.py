@@ -145,6 +145,7 @@ class RayBackend:
             num_cpus = integer("num_cpus", num_cpus, lo=1)
         self.max_retries = integer("max_retries", max_retries, lo=0)
         self._stack = contextlib.ExitStack()
+        self._owns_session = not import_ray().is_initialized()
         self.ray = self._stack.enter_context(ray_session(address, num_cpus))
         self._task = self.ray.remote(num_cpus=1, max_retries=self.max_retries)(run_one)
 
@@ -163,9 +164,16 @@ class RayBackend:
                         res = _error(jobs[i], f"Ray: {type(exc).__name__}: {exc}")
                     yield i, res
         finally:
-            for ref in pending:  # interrupted: stop what is still queued or running
-                with contextlib.suppress(Exception):
-                    ray.cancel(ref, force=True)
+            # Interrupted with tasks still queued or running. A session of our own ends in
+            # close(), and Ray stops the tasks of a job whose driver has gone; a force-cancel
+            # here races the reply of a task finishing at that moment, which Ray's core
+            # worker answers by aborting the process (an exit code 1, not 130). In the
+            # caller's session, ask them to stop (queued ones never start; running ones get a
+            # KeyboardInterrupt).
+            if pending and not self._owns_session:
+                for ref in pending:
+                    with contextlib.suppress(Exception):
+                        ray.cancel(ref, force=False)
 
     def close(self) -> None:
         self._stack.close()
