@@ -73,6 +73,23 @@ def versions() -> dict[str, str]:
     }
 
 
+def _residual_entry(run: RunResult) -> dict[str, Any] | None:
+    """The card's ``residual``: the config's, with the envelope of the training envs (their
+    nominal robot and step: :func:`agents.residual.trained_envelope`)."""
+    if run.cfg.residual is None:
+        return None
+    import gymnasium as gym
+
+    from .residual import trained_envelope
+
+    env = gym.make(run.args.env, disable_env_checker=True, **run.env_kwargs)
+    try:
+        envelope = trained_envelope(env)
+    finally:
+        env.close()
+    return jsonable({**dataclasses.asdict(run.cfg.residual), "envelope": envelope})
+
+
 def card_of(run: RunResult, saved: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The card of a run (a JSON object; the load average at the end and ``created`` are now);
     ``saved``: the entries of the saved agent files (:func:`agents.safe_format.save_agent`:
@@ -89,7 +106,7 @@ def card_of(run: RunResult, saved: Mapping[str, Any] | None = None) -> dict[str,
         "task": run.task,
         "env_kwargs": jsonable(run.env_kwargs),
         "randomize": jsonable(run.randomize),
-        "residual": None if cfg.residual is None else jsonable(dataclasses.asdict(cfg.residual)),
+        "residual": _residual_entry(run),
         "seed": args.seed,
         "timesteps": run.timesteps,
         "n_envs": cfg.n_envs,

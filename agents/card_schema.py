@@ -28,7 +28,7 @@ from nh_envs.validation import (
 
 from .algorithms import check_algo
 from .policy_schema import check_policy_entry, is_json_value
-from .residual import MAX_SCALE
+from .residual import MAX_SCALE, check_envelope
 
 __all__ = [
     "AgentLoadError",
@@ -98,13 +98,15 @@ def _eval_seeds(name: str, value: Any) -> list[int]:
 def _residual(name: str, value: Any) -> dict[str, Any] | None:
     if value is None:
         return None
-    res = known_keys(name, value, ("baseline", "scale", "gains"))
+    res = known_keys(name, value, ("baseline", "scale", "gains", "envelope"))
     if "baseline" not in res:
         raise ValueError(f"{name} needs a 'baseline' (the baseline's name)")
     _text(f"{name}.baseline", res["baseline"])
     real(f"{name}.scale", res.get("scale", 0.3), lo=0.0, hi=MAX_SCALE)
     if res.get("gains") is not None:
         _dict(f"{name}.gains", res["gains"])
+    if res.get("envelope") is not None:
+        res["envelope"] = check_envelope(f"{name}.envelope", res["envelope"])
     return res
 
 

@@ -34,7 +34,15 @@ cancel a constant model error).
    correct, the nominal rows) applies exactly no correction, so a small drift of the mean
    cannot degrade the baseline;
 5. a training-only penalty ``−k_c |scale · D(a)|²`` on the applied correction
-   (``reward_shaping: {correction: k_c}``, :class:`agents.envs.CorrectionPenalty`).
+   (``reward_shaping: {correction: k_c}``, :class:`agents.envs.RewardTerms`);
+6. the *envelope*: a correction is learned for one robot and one control step. The card of a
+   residual agent records the nominal robot and ``dt`` of its training envs
+   (:func:`trained_envelope`); on an env whose nominal robot or step differs (the papers'
+   robots: Fierro & Lewis (1997), Dong & Xu (2001), Lang (2013)) the wrapper applies no
+   correction at all and the agent *is* its baseline (``info["residual_active"]`` is False).
+   Before it, the correction learned on the default robot pushed backstepping from 0.001 mm
+   to 7.4 mm on Fierro & Lewis's vertical line and from 0.000 to 30 mm on Dong & Xu's circle
+   (``make bench``). A card without an envelope (older agents) corrects everywhere.
 
 With ``a ≡ 0`` the wrapper reproduces the baseline exactly (tested).
 ``info["baseline_action"]`` holds ``π_b(z_k)``; ``info["residual_action"]`` the correction
@@ -43,6 +51,7 @@ that was applied.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -50,7 +59,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from nh_envs.validation import real
+from nh_envs.params import RobotParams
+from nh_envs.validation import known_keys, positive, real
 
 from .features import FEATURE_NAMES, FeatureWrapper, TrackingFeatures, extend_box
 
@@ -63,6 +73,9 @@ __all__ = [
     "DEAD_ZONE",
     "GATE_RHO",
     "wrap_agent_env",
+    "trained_envelope",
+    "check_envelope",
+    "in_envelope",
 ]
 
 #: the largest correction bound ``scale`` [fraction of the torque limit τ_max]
@@ -77,6 +90,49 @@ def dead_zone(a: np.ndarray, delta: float = DEAD_ZONE) -> np.ndarray:
     """``sign(a) max(|a| − δ, 0) / (1 − δ)`` of ``a`` clipped to ``[−1, 1]``."""
     a = np.clip(a, -1.0, 1.0)
     return (np.sign(a) * np.maximum(np.abs(a) - delta, 0.0) / (1.0 - delta)).astype(np.float32)
+
+
+#: the physical fields of a robot: RobotParams' constructor arguments but the display name
+_ROBOT_FIELDS = tuple(
+    f.name for f in dataclasses.fields(RobotParams) if f.init and f.name != "name"
+)
+
+
+def _robot_dict(robot: RobotParams) -> dict[str, float]:
+    return {name: float(getattr(robot, name)) for name in _ROBOT_FIELDS}
+
+
+def trained_envelope(env: gym.Env[Any, Any]) -> dict[str, Any]:
+    """``{"robot": {...}, "dt": ...}``: the nominal robot and control step of ``env``, what a
+    residual agent trained on it records in its card (module docstring, choice 6)."""
+    cfg = env.unwrapped.config  # type: ignore[attr-defined]
+    return {"robot": _robot_dict(cfg.robot), "dt": float(cfg.dt)}
+
+
+def check_envelope(name: str, value: Any) -> dict[str, Any]:
+    """A validated envelope (``name`` in the messages): a ``robot`` that builds a
+    :class:`~nh_envs.params.RobotParams` and a positive ``dt`` [s]."""
+    env = known_keys(name, value, ("robot", "dt"))
+    if set(env) != {"robot", "dt"}:
+        raise ValueError(f"{name} needs 'robot' and 'dt', got {sorted(env)}")
+    robot = known_keys(f"{name}.robot", env["robot"], _ROBOT_FIELDS)
+    try:
+        RobotParams(**robot)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}.robot: {exc}") from exc
+    positive(f"{name}.dt", env["dt"], unit="s")
+    return {"robot": dict(robot), "dt": float(env["dt"])}
+
+
+def in_envelope(env: gym.Env[Any, Any], envelope: Mapping[str, Any] | None) -> bool:
+    """Whether ``env``'s nominal robot and step are those of ``envelope`` (``None``: always)."""
+    if envelope is None:
+        return True
+    here = trained_envelope(env)
+    return bool(
+        RobotParams(**envelope["robot"]) == RobotParams(**here["robot"])
+        and math.isclose(float(envelope["dt"]), here["dt"], rel_tol=1e-12, abs_tol=0.0)
+    )
 
 
 def make_residual_baseline(env: Any, baseline: str, **gains: Any) -> Any:
@@ -128,6 +184,7 @@ class ResidualWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray
         baseline: str = "backstepping",
         scale: float = 0.1,
         gains: dict[str, Any] | None = None,
+        envelope: Mapping[str, Any] | None = None,
     ) -> None:
         super().__init__(env)
         real("ResidualWrapper.scale", scale, lo=0.0, hi=MAX_SCALE, unit="fraction of τ_max")
@@ -140,6 +197,9 @@ class ResidualWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray
         self.scale = float(scale)
         self.gains = dict(gains or {})
         self.baseline = make_residual_baseline(env, self.baseline_name, **self.gains)
+        self.envelope = None if envelope is None else check_envelope("envelope", envelope)
+        #: False off the envelope: no correction at all, the agent is its baseline (choice 6)
+        self.active = in_envelope(env, self.envelope)
         self.features = TrackingFeatures(env)
         self.observation_space = extend_box(env.observation_space, 2 + len(FEATURE_NAMES))  # type: ignore[arg-type]
         self._base_action = np.zeros(2, dtype=np.float32)
@@ -150,6 +210,8 @@ class ResidualWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray
     def _measured_gate(self, info: dict[str, Any]) -> float:
         """``g(ρ) = min(1, ρ / ρ_g)`` of the measured position error (module docstring)."""
         x, y, xr, yr = (float(info["measurement_vector"][i]) for i in self._rho_idx)
+        if not self.active:
+            return 0.0
         return min(1.0, math.hypot(xr - x, yr - y) / GATE_RHO)
 
     def _baseline_action(self, info: dict[str, Any], episode_start: bool) -> np.ndarray:
@@ -170,6 +232,7 @@ class ResidualWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray
         self._base_action = self._baseline_action(info, True)
         self._gate = self._measured_gate(info)
         info["baseline_action"] = self._base_action.copy()
+        info["residual_active"] = self.active
         return self._observe(obs, info), info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -184,6 +247,7 @@ class ResidualWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray
             self._gate = self._measured_gate(info)
         info["baseline_action"] = self._base_action.copy()
         info["residual_action"] = correction
+        info["residual_active"] = self.active
         return self._observe(obs, info), float(reward), terminated, truncated, info
 
 
@@ -201,6 +265,7 @@ def wrap_agent_env(
             residual["baseline"],
             float(residual["scale"]),
             gains=residual.get("gains") or None,
+            envelope=residual.get("envelope"),
         )
     if features:
         return FeatureWrapper(env)

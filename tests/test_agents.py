@@ -24,6 +24,7 @@ from agents.load import AgentLoadError, load  # noqa: E402
 from agents.residual import ResidualWrapper  # noqa: E402
 from agents.training import train  # noqa: E402
 
+ENV_ID = "nh_envs/Tracking-v0"
 ENV_KW = {"duration": 1.0, "reference": "circle"}
 HYPER = {
     "ppo": {
@@ -236,12 +237,14 @@ def test_cli_trains_and_records_the_command(tmp_path):
     assert not (out / "checkpoints").exists()
 
 
-def _residual_vs_baseline(kw, steps=150, baseline="backstepping", correction=None):
+def _residual_vs_baseline(
+    kw, steps=150, baseline="backstepping", correction=None, env_id=ENV_ID, envelope=None
+):
     """The residual env under ``correction`` (default: a ≡ 0) against the baseline alone."""
     from baselines.base import make_baseline
 
-    env = ResidualWrapper(gym.make("nh_envs/Tracking-v0", **kw), baseline, scale=0.3)
-    ref = gym.make("nh_envs/Tracking-v0", observation="measurement", **kw)
+    env = ResidualWrapper(gym.make(env_id, **kw), baseline, scale=0.3, envelope=envelope)
+    ref = gym.make(env_id, observation="measurement", **kw)
     base = make_baseline(baseline, ref)
     obs_r, info_r = env.reset(seed=7)
     obs_b, info_b = ref.reset(seed=7)
@@ -291,12 +294,71 @@ def test_residual_with_zero_correction_is_the_baseline(baseline):
 
 
 def test_residual_agent_trains_loads_and_wraps(tmp_path):
+    from agents.residual import trained_envelope
+
     out = _train(tmp_path, "ppo", "res", residual={"baseline": "backstepping", "scale": 0.2})
     pol = load(out)
-    assert pol.residual == {"baseline": "backstepping", "scale": 0.2, "gains": {}}
+    home = trained_envelope(gym.make("nh_envs/Tracking-v0"))  # the training envs' robot and dt
+    assert pol.residual == {
+        "baseline": "backstepping",
+        "scale": 0.2,
+        "gains": {},
+        "envelope": home,
+    }
     wrapped = pol.wrap_env(gym.make("nh_envs/Tracking-v0", **ENV_KW))
-    assert isinstance(wrapped, ResidualWrapper) and wrapped.scale == 0.2
+    assert isinstance(wrapped, ResidualWrapper) and wrapped.scale == 0.2 and wrapped.active
     assert pol.model.observation_space.shape == wrapped.observation_space.shape
+    # on another robot (a paper env's) the loaded agent applies no correction
+    paper = pol.wrap_env(gym.make("nh_envs/FierroLewis1997Vertical-v0"))
+    assert isinstance(paper, ResidualWrapper) and not paper.active
+
+
+@pytest.mark.parametrize(
+    "env_id, kw",
+    [
+        ("nh_envs/FierroLewis1997Vertical-v0", {}),  # another robot and dt
+        ("nh_envs/DongXu2001-v0", {}),
+        (ENV_ID, {"reference": "circle", "robot": "pioneer_p3at"}),  # another robot
+        (ENV_ID, {"reference": "circle", "dt": 0.01}),  # another step
+    ],
+)
+def test_residual_off_its_envelope_is_its_baseline_whatever_it_outputs(env_id, kw):
+    from agents.residual import in_envelope, trained_envelope
+
+    home = trained_envelope(gym.make(ENV_ID))
+    assert not in_envelope(gym.make(env_id, **kw), home)
+    env = _residual_vs_baseline(kw, 150, "backstepping", lambda o: np.ones(2), env_id, home)
+    assert not env.active
+    _, info = env.reset(seed=0)
+    assert info["residual_active"] is False
+    info = env.step(np.array([1.0, -1.0]))[4]
+    assert not np.any(info["residual_action"]) and info["residual_active"] is False
+    # in the envelope, a payload the nominal model does not know: the correction is applied
+    inside = ResidualWrapper(gym.make(ENV_ID, mismatch={"mass": 1.5}), scale=0.3, envelope=home)
+    inside.reset(seed=0)
+    inside.step(np.zeros(2))
+    info = inside.step(np.array([1.0, -1.0]))[4]
+    assert inside.active and info["residual_active"] and np.any(info["residual_action"])
+
+
+@pytest.mark.parametrize(
+    "envelope, match",
+    [
+        ({"robot": {"mass": 10.0}}, "needs 'robot' and 'dt'"),
+        ({"robot": {"mass": 10.0}, "dt": 0.05}, "envelope.robot"),
+        ({"robot": {"mas": 10.0}, "dt": 0.05}, "unknown key"),
+        ("robot", "must be a dict"),
+        (None, None),
+    ],
+)
+def test_residual_envelope_is_validated(envelope, match):
+    from agents.residual import trained_envelope
+
+    if envelope is None:  # a good one, with a bad dt
+        envelope = {**trained_envelope(gym.make(ENV_ID)), "dt": -1.0}
+        match = "envelope.dt"
+    with pytest.raises((TypeError, ValueError), match=match):
+        ResidualWrapper(gym.make(ENV_ID), envelope=envelope)
 
 
 @pytest.mark.parametrize("baseline", ["backstepping", "kinematic_pi"])

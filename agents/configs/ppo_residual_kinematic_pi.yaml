@@ -4,7 +4,7 @@
 # payload, geometry, friction, slip and disturbance randomization. The shipped agent
 # `residual_kinematic_pi` (median of 3 seeds).
 algo: ppo
-timesteps: 150000
+timesteps: 1000000
 n_envs: 8
 vec_env: dummy  # the residual wrapper runs per env
 residual: {baseline: kinematic_pi, scale: 0.1}
@@ -47,7 +47,7 @@ normalize: {enabled: true, norm_obs: true, norm_reward: true}
 # 1 mm better tracking earns (≈ 0.02 per step from the env's sharp term)
 reward_shaping: {correction: 2.0}
 eval:
-  freq: 50000
+  freq: 200000
   episodes: 2
   scenarios:
     lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0}

@@ -5,7 +5,7 @@
 # History: scale 0.3 without the baseline's action or the features in the observation tracked
 # the nominal rows ≈ 1 mm worse than backstepping alone (≈ 0.01 mm).
 algo: ppo
-timesteps: 150000
+timesteps: 1000000
 n_envs: 8
 vec_env: dummy  # the residual wrapper runs per env
 residual: {baseline: backstepping, scale: 0.1}
@@ -51,7 +51,7 @@ normalize: {enabled: true, norm_obs: true, norm_reward: true}
 # 0.03 mm of backstepping (suite numbers in the branch report).
 reward_shaping: {correction: 10.0}
 eval:
-  freq: 50000
+  freq: 200000
   episodes: 2
   scenarios:
     lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0}

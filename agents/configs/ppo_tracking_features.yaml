@@ -1,11 +1,11 @@
 # PPO on randomized tracking with the tracking features (agents.features: the leaky integral of
 # the robot-frame error and the nominal feed-forward torque) and a broad reward kernel
 # (agents.envs.RewardTerms) that gives a gradient from any start. Otherwise ppo_tracking's
-# config. Hyperparameters: the calibration run
+# config, with twice the steps (1.5 M were still improving: heldout 5-7 mm). Hyperparameters: the calibration run
 # of docs/benchmarks.md, "Training budget" (PPO [128, 128], n_steps 256 x 8 envs, batch 256,
 # 10 epochs, lr 3e-4 decaying linearly, log_std_init -0.5, VecNormalize).
 algo: ppo
-timesteps: 1500000
+timesteps: 3000000
 n_envs: 8
 vec_env: dummy  # the feature wrapper runs per env
 features: true
@@ -44,7 +44,7 @@ hyperparams:
     log_std_init: -0.5
 normalize: {enabled: true, norm_obs: true, norm_reward: true}
 eval:
-  freq: 250000
+  freq: 500000
   episodes: 4
   scenarios:
     heldout: {}                                        # training ranges, held-out seeds
