@@ -3,6 +3,7 @@ per-seed learning curves (mean ± range).
 
     python benchmarks/agent_seeds.py ship NAME RUN_DIR [RUN_DIR ...]   # -> agents/pretrained/NAME
     python benchmarks/agent_seeds.py plot NAME [NAME ...] --out curves.png
+    python benchmarks/agent_seeds.py pin NAME [NAME ...]      # -> tests/data/shipped_agent_actions.npz
 
 ``ship``: every RUN_DIR is one ``nh-envs train --out RUN_DIR`` run of the same config with a
 different ``--seed``. The headline of a run is the mean over its evaluation scenarios of
@@ -13,6 +14,11 @@ different ``--seed``. The headline of a run is the mean over its evaluation scen
   ``final_eval`` and the ``headline`` per seed,
 * ``shipped_seed``: the median seed, and ``seed_histories.json`` holds every seed's
   ``eval_history`` (what ``plot`` reads).
+
+``pin`` records, for each NAME, 256 observations of the shipped agent's own rollout (its card's
+env, seed 0) and its deterministic actions on them in ``tests/data/shipped_agent_actions.npz``
+(the other agents' entries kept): ``tests/test_safe_agents.py`` checks that the shipped files
+act so.
 
 ``plot`` draws, per evaluation scenario, the mean and the min-max range over seeds of
 ``rmse_pos_ss`` against the training steps (and the baselines' final value as a line).
@@ -30,6 +36,8 @@ from typing import Any
 import numpy as np
 
 PRETRAINED = Path(__file__).resolve().parent.parent / "agents" / "pretrained"
+FIXTURE = Path(__file__).resolve().parent.parent / "tests" / "data" / "shipped_agent_actions.npz"
+N_PIN = 256
 HEADLINE = ("rmse_pos_ss", "torque_rate", "failed")
 
 
@@ -116,6 +124,33 @@ def plot(names: list[str], out: Path, metric: str = "rmse_pos_ss") -> Path:
     return out
 
 
+def pin(names: list[str], fixture: Path = FIXTURE) -> Path:
+    """Record the shipped agents' observations and actions (module docstring)."""
+    import gymnasium as gym
+
+    import agents
+
+    entries = dict(np.load(fixture, allow_pickle=False)) if fixture.is_file() else {}
+    for name in names:
+        pol = agents.load(name)
+        card = pol.card
+        env = pol.wrap_env(gym.make(card["env_id"], **(card.get("env_kwargs") or {})))
+        obs, _ = env.reset(seed=0)
+        rows = []
+        while len(rows) < N_PIN:
+            rows.append(np.asarray(obs, dtype=np.float32))
+            obs, _, term, trunc, _ = env.step(pol.predict(obs[None])[0][0])
+            if term or trunc:
+                obs, _ = env.reset()
+        batch = np.stack(rows)
+        entries[f"{name}/obs"] = batch
+        entries[f"{name}/actions"] = pol.predict(batch.astype(np.float64))[0]
+    shipped = set(agents.shipped())
+    entries = {k: v for k, v in entries.items() if k.split("/")[0] in shipped}
+    np.savez_compressed(fixture, **entries)
+    return fixture
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser()
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -125,9 +160,13 @@ def main(argv: list[str] | None = None) -> int:
     q = sub.add_parser("plot")
     q.add_argument("names", nargs="+")
     q.add_argument("--out", type=Path, default=Path("learning_curves.png"))
+    r = sub.add_parser("pin")
+    r.add_argument("names", nargs="+")
     a = p.parse_args(argv)
     if a.cmd == "ship":
         print(ship(a.name, a.runs))
+    elif a.cmd == "pin":
+        print(pin(a.names))
     else:
         print(plot(a.names, a.out))
     return 0
