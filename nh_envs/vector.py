@@ -20,6 +20,7 @@ reward 0, NaN errors and its last valid observation; the other rows step on.
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import Any
 
@@ -32,7 +33,9 @@ from .dynamics.bounds import state_bounds
 from .dynamics.rigid import saturate
 from .env import NonholonomicEnv
 from .episode import Episode, new_episode
+from .reference_table import TabulatedReference, tabulable
 from .step import MATH_ERRORS, Snapshot, observe, representable_rows, transition
+from .tasks import Task, TrackingTask
 from .validation import integer, real_array
 
 __all__ = ["NonholonomicVectorEnv"]
@@ -78,6 +81,21 @@ class NonholonomicVectorEnv(VectorEnv):
             self._envs = [NonholonomicEnv(task, **kwargs) for _ in range(self.num_envs)]
         self._rngs: list[np.random.Generator] = []
         self._started = False
+        # the task the batched step evaluates: a tracking task's reference tabulated at the
+        # step times (nh_envs.reference_table), the same numbers with fewer numpy calls
+        self._step_task: Task = self.task
+        self._ref_table: TabulatedReference | None = None
+        task_ = self.task
+        if (
+            not self._looped
+            and isinstance(task_, TrackingTask)
+            and tabulable(task_.reference, self.config.max_steps)
+        ):
+            self._ref_table = TabulatedReference(
+                task_.reference, self.config.dt, self.config.max_steps
+            )
+            self._step_task = copy.copy(task_)
+            self._step_task.reference = self._ref_table  # type: ignore[attr-defined]
 
     @property
     def observation_mode(self) -> str:
@@ -141,7 +159,7 @@ class NonholonomicVectorEnv(VectorEnv):
         self._bounds = state_bounds(self._template.true_robot)
         self._reset_rows(np.arange(n), options)
         cols, mvec, errors = observe(
-            self.task,
+            self._step_task,
             self.config,
             self._template.true_robot,
             self._snapshot(),
@@ -188,7 +206,12 @@ class NonholonomicVectorEnv(VectorEnv):
         self._reset_rows(idx)
         pa = self._prev_action
         cols, mvec, errors = observe(
-            self.task, self.config, self.true_robot, self._snapshot(), (pa[:, 0], pa[:, 1]), np
+            self._step_task,
+            self.config,
+            self.true_robot,
+            self._snapshot(),
+            (pa[:, 0], pa[:, 1]),
+            np,
         )
         for i, st in states:
             self._rngs[i].bit_generator.state = st
@@ -288,7 +311,7 @@ class NonholonomicVectorEnv(VectorEnv):
 
         with np.errstate(all="ignore"):  # rows of a failed observation warn: they are flagged
             cols, rewards, lost, truncated, mvec, errors = transition(
-                self.task,
+                self._step_task,
                 cfg,
                 robot,
                 self._snapshot(),
@@ -380,8 +403,11 @@ class NonholonomicVectorEnv(VectorEnv):
         if cfg.noisy:
             draws = np.array([r.normal(size=5) for r in self._rngs])
             noise = [draws[:, j] for j in range(5)]
+        t = self._k * cfg.dt
+        if self._ref_table is not None:
+            self._ref_table.bind(t, self._k.copy())
         return Snapshot(
-            self._k * cfg.dt,
+            t,
             (s[:, 0], s[:, 1], s[:, 2]),
             (vel[:, 0], vel[:, 1], wheels[:, 0], wheels[:, 1], slip[:, 0], slip[:, 1], slip[:, 2]),
             (s[:, 3], s[:, 4]),

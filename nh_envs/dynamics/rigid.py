@@ -242,10 +242,24 @@ def advance(
     n_sub: int,
     disturbance: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Batched rigid step ``(N, 7) -> (N, 7)``, torques ``tau`` already saturated: RK4."""
+    """Batched rigid step ``(N, 7) -> (N, 7)``, torques ``tau`` already saturated: RK4.
+
+    The integrator sees the state as one component, the ``(7, N)`` array whose rows are
+    the state's components (:func:`_stacked_derivatives`): RK4's element-wise updates then run
+    once on the whole array instead of once per component (the same operations on every
+    element, so the same numbers, in a fraction of the numpy calls).
+    """
     d = np.zeros_like(tau) if disturbance is None else np.asarray(disturbance, dtype=float)
-    out = step_components(tuple(state.T), tau[:, 0], tau[:, 1], d[:, 0], d[:, 1], p, dt, n_sub, np)
-    return np.stack(out, axis=-1)
+    (out,) = rk4_substeps(
+        _stacked_derivatives, (state.T,), dt, n_sub, tau[:, 0], tau[:, 1], d[:, 0], d[:, 1], p, np
+    )
+    return out.T
+
+
+def _stacked_derivatives(s: np.ndarray, *args: Any) -> tuple[np.ndarray]:
+    """:func:`derivatives` of the ``(7, N)`` state ``s`` (one row per component) as a
+    1-tuple of the ``(7, N)`` derivative: the integrator's single component."""
+    return (np.array(derivatives(*s, *args)),)
 
 
 def step(
