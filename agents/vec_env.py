@@ -155,7 +155,7 @@ class NativeVecEnv(VecEnv):
         failed = np.asarray(info["numerical_failure"], dtype=bool)
         pos = np.asarray(info["position_error"], dtype=float)
         head = np.asarray(info["heading_error"], dtype=float)
-        if failed.any():  # the single env reports no errors on a numerical failure
+        if np.count_nonzero(failed):  # the single env reports no errors on a failure
             pos = np.where(failed, np.nan, pos)
             head = np.where(failed, np.nan, head)
         rew = np.asarray(rew, dtype=np.float64)
@@ -165,11 +165,8 @@ class NativeVecEnv(VecEnv):
         self._len += 1
         self.total_steps += 1
         dones = term | trunc
-        infos = _lean_infos(pos, head, failed)
-        timeouts = (trunc & ~term).tolist()
-        for i, info_i in enumerate(infos):
-            info_i["TimeLimit.truncated"] = timeouts[i]
-        if dones.any():
+        infos = _lean_infos(pos, head, failed, trunc & ~term)
+        if np.count_nonzero(dones):
             rows = np.flatnonzero(dones)
             now = time.time() - self.t_start
             for i in rows.tolist():
@@ -274,15 +271,24 @@ _NO_RENDER = (
 )
 
 
-def _lean_infos(pos: Iterable[float], head: Iterable[float], failed: Any) -> list[dict[str, Any]]:
-    """The per-env infos of ``agents.envs.LeanInfo`` from ``(N,)`` arrays (Python scalars)."""
+def _lean_infos(
+    pos: Iterable[float], head: Iterable[float], failed: Any, timeouts: Any = None
+) -> list[dict[str, Any]]:
+    """The per-env infos of ``agents.envs.LeanInfo`` from ``(N,)`` arrays (Python scalars),
+    with SB3's ``"TimeLimit.truncated"`` if ``timeouts`` (a step's) are given."""
+    cols = (
+        np.asarray(pos, dtype=float).tolist(),
+        np.asarray(head, dtype=float).tolist(),
+        np.asarray(failed, dtype=bool).tolist(),
+    )
+    if timeouts is None:
+        return [
+            {"position_error": p, "heading_error": h, "numerical_failure": f}
+            for p, h, f in zip(*cols)
+        ]
     return [
-        {"position_error": p, "heading_error": h, "numerical_failure": f}
-        for p, h, f in zip(
-            np.asarray(pos, dtype=float).tolist(),
-            np.asarray(head, dtype=float).tolist(),
-            np.asarray(failed, dtype=bool).tolist(),
-        )
+        {"position_error": p, "heading_error": h, "numerical_failure": f, "TimeLimit.truncated": t}
+        for p, h, f, t in zip(*cols, np.asarray(timeouts, dtype=bool).tolist())
     ]
 
 

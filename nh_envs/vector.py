@@ -41,6 +41,16 @@ from .validation import integer, real_array
 __all__ = ["NonholonomicVectorEnv"]
 
 
+def _any(rows: np.ndarray) -> bool:
+    """``rows.any()`` of a bool array, in one cheap call (no ufunc reduction)."""
+    return np.count_nonzero(rows) > 0
+
+
+def _all(rows: np.ndarray) -> bool:
+    """``rows.all()`` of a 1-d bool array, in one cheap call."""
+    return np.count_nonzero(rows) == rows.shape[0]
+
+
 def _columns(cols: list[Any], n: int) -> np.ndarray:
     """``(n, len(cols))`` float array from columns that are ``(n,)`` arrays or scalars."""
     out = np.empty((n, len(cols)))
@@ -76,6 +86,8 @@ class NonholonomicVectorEnv(VectorEnv):
         self.observation_space = batch_space(t.observation_space, self.num_envs)
         self.action_space = batch_space(t.action_space, self.num_envs)
         self._looped = t.randomizer is not None
+        self._no_dist = np.zeros((self.num_envs, 2))  # the disturbance of kind "none"
+        self._no_dist.flags.writeable = False
         self._envs: list[NonholonomicEnv] = []
         if self._looped:
             self._envs = [NonholonomicEnv(task, **kwargs) for _ in range(self.num_envs)]
@@ -259,12 +271,12 @@ class NonholonomicVectorEnv(VectorEnv):
             a = np.asarray(actions, dtype=float)
             if a.shape != (n, 2):
                 raise ValueError(f"actions must have shape ({n}, 2), got {a.shape}")
-            if not np.all(np.isfinite(a)):
+            if not np.isfinite(a).all():
                 bad = np.flatnonzero(~np.all(np.isfinite(a), axis=1)).tolist()
                 raise ValueError(f"actions must be finite; non-finite rows {bad}")
         else:
             a = real_array("actions", actions, (n, 2), what="(τR, τL fractions, one row per env)")
-        a = np.clip(a, -1.0, 1.0)
+        a = np.minimum(np.maximum(a, -1.0), 1.0)  # np.clip(a, -1, 1), without its wrapper
         if self._looped:
             return self._step_looped(a)
 
@@ -287,7 +299,7 @@ class NonholonomicVectorEnv(VectorEnv):
                 ]
             )
         else:
-            dist = np.zeros((n, 2))
+            dist = self._no_dist
         with np.errstate(all="ignore"):  # a diverging row warns: it is flagged instead
             new_state, events, valid = self._step_plant(torque, dist)
         if "collision" in self.plant.event_names:
@@ -295,7 +307,7 @@ class NonholonomicVectorEnv(VectorEnv):
         failed = active & ~valid
         ok = active & valid
         pa = self._prev_action
-        if ok.all():  # the common case: whole-array updates, no boolean indexing
+        if _all(ok):  # the common case: whole-array updates, no boolean indexing
             self._state = new_state
             self._k += 1
             self._torque = torque
@@ -306,7 +318,7 @@ class NonholonomicVectorEnv(VectorEnv):
             self._torque[ok] = torque[ok]
             self._prev_action = pa.copy()
             self._prev_action[active] = a[active]
-        if resetting.any():
+        if _any(resetting):
             self._reset_rows(np.flatnonzero(resetting))
 
         with np.errstate(all="ignore"):  # rows of a failed observation warn: they are flagged
@@ -325,16 +337,17 @@ class NonholonomicVectorEnv(VectorEnv):
             )
             obs64, mv = self._arrays(cols, mvec)
             rep = representable_rows(obs64, mv)
-        if not rep.all():
+        if not _all(rep):
             self._check_reset_rows(rep, resetting)
             failed = failed | (ok & ~rep)
             ok = ok & rep
-        any_failed = bool(failed.any())
+        any_failed = _any(failed)
         if any_failed:  # the failed rows keep their last valid observation
             obs64[failed] = self._last_obs64[failed]
             mv[failed] = self._last_mv[failed]
         obs, info = self._finish(obs64, mv, errors)
-        rewards = np.where(ok, rewards, 0.0)
+        if not _all(ok):
+            rewards = np.where(ok, rewards, 0.0)
         terminated = (ok & lost) | failed
         truncated = active & ~terminated & truncated
         info["numerical_failure"] = failed

@@ -63,7 +63,8 @@ X, Y, TH, PHR, PHL, V, W = range(7)
 def wheel_speeds(v: Any, w: Any, p: Any) -> tuple[Any, Any]:
     """ΩR = (v + bω)/r, ΩL = (v − bω)/r  [rad/s]: no-slip rolling (docs/models.md, "Rigid
     model")."""
-    return (v + p.half_track * w) / p.wheel_radius, (v - p.half_track * w) / p.wheel_radius
+    bw, r = p.half_track * w, p.wheel_radius
+    return (v + bw) / r, (v - bw) / r
 
 
 def body_velocity(om_r: Any, om_l: Any, p: Any) -> tuple[Any, Any]:
@@ -98,11 +99,17 @@ def shaft_friction_slope(om: Any, p: Any, m: ModuleType = np) -> Any:
 
 
 def saturate(tau: Any, p: Any) -> Any:
-    """Clip each wheel torque to ``±torque_limit`` (arrays; broadcast over rows)."""
-    lim = np.asarray(p.torque_limit, dtype=float)
+    """Clip each wheel torque to ``±torque_limit`` (arrays; broadcast over rows).
+
+    ``np.clip``'s own definition, ``minimum(maximum(τ, −lim), lim)``, without its Python-level
+    wrapper (the same numbers; a float64 limit, as ``np.clip`` would promote to)."""
+    lim = p.torque_limit
+    if type(lim) is float:
+        return np.minimum(np.maximum(tau, np.float64(-lim)), np.float64(lim))
+    lim = np.asarray(lim, dtype=float)
     if lim.ndim == 1:
         lim = lim[:, None]
-    return np.clip(tau, -lim, lim)
+    return np.minimum(np.maximum(tau, -lim), lim)
 
 
 def saturate_scalar(torque: tuple[float, float], p: Any) -> tuple[float, float]:
