@@ -85,6 +85,7 @@ class NativeVecEnv(VecEnv):
         )
         assert isinstance(native.unwrapped, NonholonomicVectorEnv)
         self.native: NonholonomicVectorEnv = native.unwrapped
+        self.native.measurement_info = False  # the lean infos below never read them
         self.env_id = env_id
         self.shaping: tuple[float, float] | None = None
         if shaping is not None:

@@ -53,6 +53,12 @@ def _all(rows: np.ndarray) -> bool:
 
 def _columns(cols: list[Any], n: int) -> np.ndarray:
     """``(n, len(cols))`` float array from columns that are ``(n,)`` arrays or scalars."""
+    try:  # all (n,) arrays: one copy (a scalar among them makes numpy refuse the list)
+        block = np.array(cols, dtype=float)
+    except ValueError:
+        block = None
+    if block is not None and block.shape == (len(cols), n):
+        return np.ascontiguousarray(block.T)
     out = np.empty((n, len(cols)))
     for j, c in enumerate(cols):
         out[:, j] = c
@@ -93,6 +99,10 @@ class NonholonomicVectorEnv(VectorEnv):
             self._envs = [NonholonomicEnv(task, **kwargs) for _ in range(self.num_envs)]
         self._rngs: list[np.random.Generator] = []
         self._started = False
+        #: whether the batched ``step`` and ``reset`` infos carry ``"measurement"`` and
+        #: ``"measurement_vector"`` (True; a caller that drops them, as
+        #: ``agents.NativeVecEnv`` does, may turn them off: the same numbers, less work)
+        self.measurement_info = True
         # the task the batched step evaluates: a tracking task's reference tabulated at the
         # step times (nh_envs.reference_table), the same numbers with fewer numpy calls
         self._step_task: Task = self.task
@@ -440,17 +450,22 @@ class NonholonomicVectorEnv(VectorEnv):
         self, obs64: np.ndarray, mv: np.ndarray, errors: Any
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """The ``(N, d)`` float32 observation and the batched info (see :meth:`_arrays`)."""
-        n = self.num_envs
         obs = obs64.astype(np.float32)
-        info: dict[str, Any] = {
-            "measurement": self._template.measurement_layout.info(mv),
-            "measurement_vector": mv.astype(np.float32),
-            "position_error": _columns([errors[0]], n)[:, 0],
-            "heading_error": _columns([errors[1]], n)[:, 0],
-        }
+        info: dict[str, Any] = {}
+        if self.measurement_info:
+            info["measurement"] = self._template.measurement_layout.info(mv)
+            info["measurement_vector"] = mv.astype(np.float32)
+        info["position_error"] = self._error_column(errors[0])
+        info["heading_error"] = self._error_column(errors[1])
         if self._collision is not None:
             info["collision"] = self._collision.copy()
         return obs, info
+
+    def _error_column(self, e: Any) -> np.ndarray:
+        """A fresh ``(N,)`` float array of one error (an array or a scalar)."""
+        if type(e) is np.ndarray and e.shape == (self.num_envs,) and e.dtype == np.float64:
+            return e.copy()
+        return _columns([e], self.num_envs)[:, 0]
 
     # -- the looped fallback (randomize=) -------------------------------------------------
     def _step_looped(
