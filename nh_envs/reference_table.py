@@ -67,7 +67,7 @@ class TabulatedReference:
         self._t, self._k = t, k
 
     def sample(self, t: Any, m: ModuleType = math) -> RefSample:
-        if t is self._t and m is np:
+        if t is self._t and m is np and self._k is not None:
             try:
                 rows = self._table.take(self._k, axis=1)
             except IndexError:  # beyond the table (not reached by the env's steps)

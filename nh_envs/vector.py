@@ -43,12 +43,12 @@ __all__ = ["NonholonomicVectorEnv"]
 
 def _any(rows: np.ndarray) -> bool:
     """``rows.any()`` of a bool array, in one cheap call (no ufunc reduction)."""
-    return np.count_nonzero(rows) > 0
+    return bool(np.count_nonzero(rows))
 
 
 def _all(rows: np.ndarray) -> bool:
     """``rows.all()`` of a 1-d bool array, in one cheap call."""
-    return np.count_nonzero(rows) == rows.shape[0]
+    return bool(np.count_nonzero(rows) == rows.shape[0])
 
 
 def _columns(cols: list[Any], n: int) -> np.ndarray:
@@ -116,8 +116,9 @@ class NonholonomicVectorEnv(VectorEnv):
             self._ref_table = TabulatedReference(
                 task_.reference, self.config.dt, self.config.max_steps
             )
-            self._step_task = copy.copy(task_)
-            self._step_task.reference = self._ref_table  # type: ignore[attr-defined]
+            fast = copy.copy(task_)
+            fast.reference = self._ref_table  # type: ignore[assignment]
+            self._step_task = fast
 
     @property
     def observation_mode(self) -> str:
