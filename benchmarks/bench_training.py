@@ -13,7 +13,8 @@ SB3's PPO (``MlpPolicy``, ``n_steps=256``, ``batch_size=256``, ``n_epochs`` of
 at each ``--n-envs`` (default 8 and 64). The table gives training env-steps/s and the ratio to
 Pendulum at the same number of envs (target: adapter ≥ 1.0, docs/benchmarks.md), also per CPU
 second of this process (steadier when other processes share the cores). Each rate is the best
-of ``--rounds`` measurements (the rows interleaved), after one warm-up iteration.
+of ``--rounds`` measurements (the rows interleaved), after one warm-up iteration; with more
+than one round, each round's CPU ratio is printed too (the spread of the measurement).
 
 Run: ``python benchmarks/bench_training.py [--seconds S | --timesteps N | --quick]
 [--n-envs 8 64] [--env-kwargs JSON]``.
@@ -115,6 +116,7 @@ def main() -> None:
     print(f"{'':<26}{head}")
     wall: dict[str, dict[int, float]] = {name: {} for name in makers}
     cpu: dict[str, dict[int, float]] = {name: {} for name in makers}
+    per_round: dict[str, dict[int, list[float]]] = {name: {} for name in makers}
     for n in args.n_envs:
         runs = {name: _Run(make(n)) for name, make in makers.items()}
         for _ in range(args.rounds):
@@ -122,6 +124,7 @@ def main() -> None:
                 w, c = run.rate(seconds, timesteps)
                 wall[name][n] = max(wall[name].get(n, 0.0), w)
                 cpu[name][n] = max(cpu[name].get(n, 0.0), c)
+                per_round[name].setdefault(n, []).append(c)
         for run in runs.values():
             run.model.get_env().close()
     ref = "Pendulum-v1 DummyVecEnv"
@@ -133,6 +136,17 @@ def main() -> None:
             cells += f"{wall[name][n]:>20,.0f}{r_wall:>12.2f}{r_cpu:>8.2f}"
         print(f"{name:<26}{cells}")
     print("(cpu): the ratio of steps per CPU second of this process (steadier on a shared machine)")
+    if args.rounds > 1:  # the spread: each round's ratio (the rows of a round run back to back)
+        print("per-round (cpu) ratios to Pendulum, round by round:")
+        for name in makers:
+            if name == ref:
+                continue
+            cells = "".join(
+                f"  {n} envs: "
+                + " ".join(f"{a / b:.2f}" for a, b in zip(per_round[name][n], per_round[ref][n]))
+                for n in args.n_envs
+            )
+            print(f"  {name:<24}{cells}")
 
 
 if __name__ == "__main__":
