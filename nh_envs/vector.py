@@ -10,7 +10,11 @@ The batched path runs the plant's batched ``step`` and the task's component func
 ``numpy`` on ``(N,)`` arrays: the formulas are those of the single env (:mod:`nh_envs.env`,
 :mod:`nh_envs.tasks`). With ``randomize=`` (a new robot and reference per episode and per
 sub-env) the sub-envs no longer share one model, and the vector env steps N single envs in a
-loop instead (same results, slower).
+loop instead (same results, slower). At a small N numpy's per-call overhead is most of a step:
+the tracking reference is looked up in a table of its samples at the step times
+(:mod:`nh_envs.reference_table`), the rigid plant integrates the stacked state, and
+:attr:`~NonholonomicVectorEnv.measurement_info` ``= False`` drops the measurement infos; the
+numbers are those of the formulas, bit for bit (tests/test_vector_speedpath.py).
 
 Numerical failures follow the single env's rule row by row (:mod:`nh_envs.step`): a row whose
 new state is not valid (:meth:`Plant.is_valid <nh_envs.dynamics.plant.Plant.is_valid>`) or
