@@ -10,7 +10,11 @@ The batched path runs the plant's batched ``step`` and the task's component func
 ``numpy`` on ``(N,)`` arrays: the formulas are those of the single env (:mod:`nh_envs.env`,
 :mod:`nh_envs.tasks`). With ``randomize=`` (a new robot and reference per episode and per
 sub-env) the sub-envs no longer share one model, and the vector env steps N single envs in a
-loop instead (same results, slower).
+loop instead (same results, slower). At a small N numpy's per-call overhead is most of a step:
+the tracking reference is looked up in a table of its samples at the step times
+(:mod:`nh_envs.reference_table`), the rigid plant integrates the stacked state, and
+:attr:`~NonholonomicVectorEnv.measurement_info` ``= False`` drops the measurement infos; the
+numbers are those of the formulas, bit for bit (tests/test_vector_speedpath.py).
 
 Numerical failures follow the single env's rule row by row (:mod:`nh_envs.step`): a row whose
 new state is not valid (:meth:`Plant.is_valid <nh_envs.dynamics.plant.Plant.is_valid>`) or
@@ -20,6 +24,7 @@ reward 0, NaN errors and its last valid observation; the other rows step on.
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import Any
 
@@ -32,14 +37,32 @@ from .dynamics.bounds import state_bounds
 from .dynamics.rigid import saturate
 from .env import NonholonomicEnv
 from .episode import Episode, new_episode
+from .reference_table import TabulatedReference, tabulable
 from .step import MATH_ERRORS, Snapshot, observe, representable_rows, transition
+from .tasks import Task, TrackingTask
 from .validation import integer, real_array
 
 __all__ = ["NonholonomicVectorEnv"]
 
 
+def _any(rows: np.ndarray) -> bool:
+    """``rows.any()`` of a bool array, in one cheap call (no ufunc reduction)."""
+    return bool(np.count_nonzero(rows))
+
+
+def _all(rows: np.ndarray) -> bool:
+    """``rows.all()`` of a 1-d bool array, in one cheap call."""
+    return bool(np.count_nonzero(rows) == rows.shape[0])
+
+
 def _columns(cols: list[Any], n: int) -> np.ndarray:
     """``(n, len(cols))`` float array from columns that are ``(n,)`` arrays or scalars."""
+    try:  # all (n,) arrays: one copy (a scalar among them makes numpy refuse the list)
+        block = np.array(cols, dtype=float)
+    except ValueError:
+        block = None
+    if block is not None and block.shape == (len(cols), n):
+        return np.ascontiguousarray(block.T)
     out = np.empty((n, len(cols)))
     for j, c in enumerate(cols):
         out[:, j] = c
@@ -73,11 +96,33 @@ class NonholonomicVectorEnv(VectorEnv):
         self.observation_space = batch_space(t.observation_space, self.num_envs)
         self.action_space = batch_space(t.action_space, self.num_envs)
         self._looped = t.randomizer is not None
+        self._no_dist = np.zeros((self.num_envs, 2))  # the disturbance of kind "none"
+        self._no_dist.flags.writeable = False
         self._envs: list[NonholonomicEnv] = []
         if self._looped:
             self._envs = [NonholonomicEnv(task, **kwargs) for _ in range(self.num_envs)]
         self._rngs: list[np.random.Generator] = []
         self._started = False
+        #: whether the batched ``step`` and ``reset`` infos carry ``"measurement"`` and
+        #: ``"measurement_vector"`` (True; a caller that drops them, as
+        #: ``agents.NativeVecEnv`` does, may turn them off: the same numbers, less work)
+        self.measurement_info = True
+        # the task the batched step evaluates: a tracking task's reference tabulated at the
+        # step times (nh_envs.reference_table), the same numbers with fewer numpy calls
+        self._step_task: Task = self.task
+        self._ref_table: TabulatedReference | None = None
+        task_ = self.task
+        if (
+            not self._looped
+            and isinstance(task_, TrackingTask)
+            and tabulable(task_.reference, self.config.max_steps)
+        ):
+            self._ref_table = TabulatedReference(
+                task_.reference, self.config.dt, self.config.max_steps
+            )
+            fast = copy.copy(task_)
+            fast.reference = self._ref_table  # type: ignore[assignment]
+            self._step_task = fast
 
     @property
     def observation_mode(self) -> str:
@@ -141,7 +186,7 @@ class NonholonomicVectorEnv(VectorEnv):
         self._bounds = state_bounds(self._template.true_robot)
         self._reset_rows(np.arange(n), options)
         cols, mvec, errors = observe(
-            self.task,
+            self._step_task,
             self.config,
             self._template.true_robot,
             self._snapshot(),
@@ -188,7 +233,12 @@ class NonholonomicVectorEnv(VectorEnv):
         self._reset_rows(idx)
         pa = self._prev_action
         cols, mvec, errors = observe(
-            self.task, self.config, self.true_robot, self._snapshot(), (pa[:, 0], pa[:, 1]), np
+            self._step_task,
+            self.config,
+            self.true_robot,
+            self._snapshot(),
+            (pa[:, 0], pa[:, 1]),
+            np,
         )
         for i, st in states:
             self._rngs[i].bit_generator.state = st
@@ -236,12 +286,12 @@ class NonholonomicVectorEnv(VectorEnv):
             a = np.asarray(actions, dtype=float)
             if a.shape != (n, 2):
                 raise ValueError(f"actions must have shape ({n}, 2), got {a.shape}")
-            if not np.all(np.isfinite(a)):
+            if not np.isfinite(a).all():
                 bad = np.flatnonzero(~np.all(np.isfinite(a), axis=1)).tolist()
                 raise ValueError(f"actions must be finite; non-finite rows {bad}")
         else:
             a = real_array("actions", actions, (n, 2), what="(τR, τL fractions, one row per env)")
-        a = np.clip(a, -1.0, 1.0)
+        a = np.minimum(np.maximum(a, -1.0), 1.0)  # np.clip(a, -1, 1), without its wrapper
         if self._looped:
             return self._step_looped(a)
 
@@ -264,7 +314,7 @@ class NonholonomicVectorEnv(VectorEnv):
                 ]
             )
         else:
-            dist = np.zeros((n, 2))
+            dist = self._no_dist
         with np.errstate(all="ignore"):  # a diverging row warns: it is flagged instead
             new_state, events, valid = self._step_plant(torque, dist)
         if "collision" in self.plant.event_names:
@@ -272,7 +322,7 @@ class NonholonomicVectorEnv(VectorEnv):
         failed = active & ~valid
         ok = active & valid
         pa = self._prev_action
-        if ok.all():  # the common case: whole-array updates, no boolean indexing
+        if _all(ok):  # the common case: whole-array updates, no boolean indexing
             self._state = new_state
             self._k += 1
             self._torque = torque
@@ -283,12 +333,12 @@ class NonholonomicVectorEnv(VectorEnv):
             self._torque[ok] = torque[ok]
             self._prev_action = pa.copy()
             self._prev_action[active] = a[active]
-        if resetting.any():
+        if _any(resetting):
             self._reset_rows(np.flatnonzero(resetting))
 
         with np.errstate(all="ignore"):  # rows of a failed observation warn: they are flagged
             cols, rewards, lost, truncated, mvec, errors = transition(
-                self.task,
+                self._step_task,
                 cfg,
                 robot,
                 self._snapshot(),
@@ -302,16 +352,17 @@ class NonholonomicVectorEnv(VectorEnv):
             )
             obs64, mv = self._arrays(cols, mvec)
             rep = representable_rows(obs64, mv)
-        if not rep.all():
+        if not _all(rep):
             self._check_reset_rows(rep, resetting)
             failed = failed | (ok & ~rep)
             ok = ok & rep
-        any_failed = bool(failed.any())
+        any_failed = _any(failed)
         if any_failed:  # the failed rows keep their last valid observation
             obs64[failed] = self._last_obs64[failed]
             mv[failed] = self._last_mv[failed]
         obs, info = self._finish(obs64, mv, errors)
-        rewards = np.where(ok, rewards, 0.0)
+        if not _all(ok):
+            rewards = np.where(ok, rewards, 0.0)
         terminated = (ok & lost) | failed
         truncated = active & ~terminated & truncated
         info["numerical_failure"] = failed
@@ -380,8 +431,11 @@ class NonholonomicVectorEnv(VectorEnv):
         if cfg.noisy:
             draws = np.array([r.normal(size=5) for r in self._rngs])
             noise = [draws[:, j] for j in range(5)]
+        t = self._k * cfg.dt
+        if self._ref_table is not None:
+            self._ref_table.bind(t, self._k.copy())
         return Snapshot(
-            self._k * cfg.dt,
+            t,
             (s[:, 0], s[:, 1], s[:, 2]),
             (vel[:, 0], vel[:, 1], wheels[:, 0], wheels[:, 1], slip[:, 0], slip[:, 1], slip[:, 2]),
             (s[:, 3], s[:, 4]),
@@ -401,17 +455,22 @@ class NonholonomicVectorEnv(VectorEnv):
         self, obs64: np.ndarray, mv: np.ndarray, errors: Any
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """The ``(N, d)`` float32 observation and the batched info (see :meth:`_arrays`)."""
-        n = self.num_envs
         obs = obs64.astype(np.float32)
-        info: dict[str, Any] = {
-            "measurement": self._template.measurement_layout.info(mv),
-            "measurement_vector": mv.astype(np.float32),
-            "position_error": _columns([errors[0]], n)[:, 0],
-            "heading_error": _columns([errors[1]], n)[:, 0],
-        }
+        info: dict[str, Any] = {}
+        if self.measurement_info:
+            info["measurement"] = self._template.measurement_layout.info(mv)
+            info["measurement_vector"] = mv.astype(np.float32)
+        info["position_error"] = self._error_column(errors[0])
+        info["heading_error"] = self._error_column(errors[1])
         if self._collision is not None:
             info["collision"] = self._collision.copy()
         return obs, info
+
+    def _error_column(self, e: Any) -> np.ndarray:
+        """A fresh ``(N,)`` float array of one error (an array or a scalar)."""
+        if type(e) is np.ndarray and e.shape == (self.num_envs,) and e.dtype == np.float64:
+            return e.copy()
+        return _columns([e], self.num_envs)[:, 0]
 
     # -- the looped fallback (randomize=) -------------------------------------------------
     def _step_looped(

@@ -63,7 +63,8 @@ X, Y, TH, PHR, PHL, V, W = range(7)
 def wheel_speeds(v: Any, w: Any, p: Any) -> tuple[Any, Any]:
     """ΩR = (v + bω)/r, ΩL = (v − bω)/r  [rad/s]: no-slip rolling (docs/models.md, "Rigid
     model")."""
-    return (v + p.half_track * w) / p.wheel_radius, (v - p.half_track * w) / p.wheel_radius
+    bw, r = p.half_track * w, p.wheel_radius
+    return (v + bw) / r, (v - bw) / r
 
 
 def body_velocity(om_r: Any, om_l: Any, p: Any) -> tuple[Any, Any]:
@@ -98,11 +99,17 @@ def shaft_friction_slope(om: Any, p: Any, m: ModuleType = np) -> Any:
 
 
 def saturate(tau: Any, p: Any) -> Any:
-    """Clip each wheel torque to ``±torque_limit`` (arrays; broadcast over rows)."""
-    lim = np.asarray(p.torque_limit, dtype=float)
+    """Clip each wheel torque to ``±torque_limit`` (arrays; broadcast over rows).
+
+    ``np.clip``'s own definition, ``minimum(maximum(τ, −lim), lim)``, without its Python-level
+    wrapper (the same numbers; a float64 limit, as ``np.clip`` would promote to)."""
+    lim = p.torque_limit
+    if type(lim) is float:
+        return np.minimum(np.maximum(tau, np.float64(-lim)), np.float64(lim))
+    lim = np.asarray(lim, dtype=float)
     if lim.ndim == 1:
         lim = lim[:, None]
-    return np.clip(tau, -lim, lim)
+    return np.minimum(np.maximum(tau, -lim), lim)
 
 
 def saturate_scalar(torque: tuple[float, float], p: Any) -> tuple[float, float]:
@@ -242,10 +249,24 @@ def advance(
     n_sub: int,
     disturbance: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Batched rigid step ``(N, 7) -> (N, 7)``, torques ``tau`` already saturated: RK4."""
+    """Batched rigid step ``(N, 7) -> (N, 7)``, torques ``tau`` already saturated: RK4.
+
+    The integrator sees the state as one component, the ``(7, N)`` array whose rows are
+    the state's components (:func:`_stacked_derivatives`): RK4's element-wise updates then run
+    once on the whole array instead of once per component (the same operations on every
+    element, so the same numbers, in a fraction of the numpy calls).
+    """
     d = np.zeros_like(tau) if disturbance is None else np.asarray(disturbance, dtype=float)
-    out = step_components(tuple(state.T), tau[:, 0], tau[:, 1], d[:, 0], d[:, 1], p, dt, n_sub, np)
-    return np.stack(out, axis=-1)
+    (out,) = rk4_substeps(
+        _stacked_derivatives, (state.T,), dt, n_sub, tau[:, 0], tau[:, 1], d[:, 0], d[:, 1], p, np
+    )
+    return out.T
+
+
+def _stacked_derivatives(s: np.ndarray, *args: Any) -> tuple[np.ndarray]:
+    """:func:`derivatives` of the ``(7, N)`` state ``s`` (one row per component) as a
+    1-tuple of the ``(7, N)`` derivative: the integrator's single component."""
+    return (np.array(derivatives(*s, *args)),)
 
 
 def step(
