@@ -341,10 +341,10 @@ def check_out_dir(out: str, outputs: list[str], overwrite: bool = False) -> None
     output_dir(out, outputs, overwrite=overwrite, writer="a training run")
 
 
-#: from this many envs on, the native vector env trains faster than DummyVecEnv (PPO steps/s,
-#: ``benchmarks/bench_training.py --quick`` on 2 cores: 0.77 against 0.84 x Pendulum at 8
-#: envs, 0.98 against 0.82 at 64)
-NATIVE_MIN_ENVS = 32
+#: from this many envs on, the native vector env trains faster than DummyVecEnv (PPO steps per
+#: CPU second, ``benchmarks/bench_training.py --quick --n-envs 8 16 64`` on 2 cores: 0.79
+#: against 0.81 x Pendulum at 8 envs, 0.95 against 0.80 at 16, 1.03 against 0.76 at 64)
+NATIVE_MIN_ENVS = 16
 
 
 def default_vec_env(
