@@ -4,6 +4,7 @@ per-seed learning curves (mean ± range).
     python benchmarks/agent_seeds.py ship NAME RUN_DIR [RUN_DIR ...]   # -> agents/pretrained/NAME
     python benchmarks/agent_seeds.py plot NAME [NAME ...] --out curves.png
     python benchmarks/agent_seeds.py pin NAME [NAME ...]      # -> tests/data/shipped_agent_actions.npz
+    python benchmarks/agent_seeds.py envelope NAME [NAME ...] # a residual card's envelope
 
 ``ship``: every RUN_DIR is one ``nh-envs train --out RUN_DIR`` run of the same config with a
 different ``--seed``. The headline of a run is the mean over its evaluation scenarios of
@@ -19,6 +20,10 @@ different ``--seed``. The headline of a run is the mean over its evaluation scen
 env, seed 0) and its deterministic actions on them in ``tests/data/shipped_agent_actions.npz``
 (the other agents' entries kept): ``tests/test_safe_agents.py`` checks that the shipped files
 act so.
+
+``envelope`` adds to the card of a shipped residual agent trained before cards recorded it the
+envelope of its training envs (:func:`agents.residual.trained_envelope` of the card's
+``env_id`` and ``env_kwargs``, what ``nh-envs train`` now writes).
 
 ``plot`` draws, per evaluation scenario, the mean and the min-max range over seeds of
 ``rmse_pos_ss`` against the training steps (and the baselines' final value as a line).
@@ -151,6 +156,27 @@ def pin(names: list[str], fixture: Path = FIXTURE) -> Path:
     return fixture
 
 
+def envelope(names: list[str], root: Path = PRETRAINED) -> list[Path]:
+    """Record the training envs' envelope in residual cards (module docstring)."""
+    import gymnasium as gym
+
+    import nh_envs  # noqa: F401  (registers the ids)
+    from agents.residual import trained_envelope
+
+    done = []
+    for name in names:
+        path = root / name / "card.json"
+        card = json.loads(path.read_text())
+        if not card.get("residual"):
+            raise SystemExit(f"{name} is not a residual agent")
+        env = gym.make(card["env_id"], disable_env_checker=True, **(card.get("env_kwargs") or {}))
+        card["residual"]["envelope"] = trained_envelope(env)
+        env.close()
+        path.write_text(json.dumps(card, indent=2) + "\n")
+        done.append(path)
+    return done
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser()
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -162,11 +188,15 @@ def main(argv: list[str] | None = None) -> int:
     q.add_argument("--out", type=Path, default=Path("learning_curves.png"))
     r = sub.add_parser("pin")
     r.add_argument("names", nargs="+")
+    e = sub.add_parser("envelope")
+    e.add_argument("names", nargs="+")
     a = p.parse_args(argv)
     if a.cmd == "ship":
         print(ship(a.name, a.runs))
     elif a.cmd == "pin":
         print(pin(a.names))
+    elif a.cmd == "envelope":
+        print(*envelope(a.names), sep="\n")
     else:
         print(plot(a.names, a.out))
     return 0

@@ -3,9 +3,12 @@
 # features in the observation; the policy mean's output layer zero at the start) under
 # payload, geometry, friction, slip and disturbance randomization. The shipped agent `residual_backstepping` (median of 3 seeds).
 # History: scale 0.3 without the baseline's action or the features in the observation tracked
-# the nominal rows ≈ 1 mm worse than backstepping alone (≈ 0.01 mm).
+# the nominal rows ≈ 1 mm worse than backstepping alone (≈ 0.01 mm). 1 M steps (seed 0, 7.9
+# CPU-min) corrected more where the model is wrong (payload_lemniscate 0.57 mm, backstepping
+# 1.27) but drifted where it is exact (lemniscate 0.68 mm against 0.007, geometry_circle 4.7 mm
+# against 0.000): the longer budget trades "never worse" for the gains, so 150 k it stays.
 algo: ppo
-timesteps: 1000000
+timesteps: 150000
 n_envs: 8
 vec_env: dummy  # the residual wrapper runs per env
 residual: {baseline: backstepping, scale: 0.1}
@@ -51,7 +54,7 @@ normalize: {enabled: true, norm_obs: true, norm_reward: true}
 # 0.03 mm of backstepping (suite numbers in the branch report).
 reward_shaping: {correction: 10.0}
 eval:
-  freq: 200000
+  freq: 50000
   episodes: 2
   scenarios:
     lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0}
