@@ -393,7 +393,13 @@ def test_imports_stay_light():
     assert r.returncode == 0, r.stdout + r.stderr
 
 
-SEEDED_AGENTS = ("ppo_tracking_features", "residual_backstepping", "residual_kinematic_pi")
+SEEDED_AGENTS = (
+    "ppo_tracking",
+    "ppo_tracking_features",
+    "residual_backstepping",
+    "residual_kinematic_pi",
+    "sac_tracking",
+)
 
 
 @pytest.mark.parametrize("name", SEEDED_AGENTS)
