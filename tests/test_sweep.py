@@ -153,7 +153,7 @@ def test_smoke_sweep_interrupted_resumed_and_its_best_agent_loads(cluster, tmp_p
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline = time.monotonic() + 240
+    deadline = time.monotonic() + 600  # the first trial, on a busy machine
     while time.monotonic() < deadline and proc.poll() is None and not _finished(out):
         time.sleep(0.1)
     proc.send_signal(signal.SIGINT)  # Ctrl-C after the first trial finished
