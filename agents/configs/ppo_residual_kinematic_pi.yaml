@@ -2,9 +2,12 @@
 # <= 0.1 τ_max behind an error gate and a dead zone; the baseline's action and the tracking
 # features in the observation; the policy mean's output layer zero at the start) under
 # payload, geometry, friction, slip and disturbance randomization. The shipped agent
-# `residual_kinematic_pi` (median of 3 seeds).
+# `residual_kinematic_pi` (median of 3 seeds). 1 M steps (seed 0, 7.8 CPU-min) ended where
+# 150 k did (lemniscate 0.127 mm, payload 0.187, friction 0.319 against kinematic_pi's 0.124,
+# 0.183, 0.288; low-grip slip 121 against 143, swinging between 93 and 180 from one evaluation
+# to the next): no gain for the budget.
 algo: ppo
-timesteps: 1000000
+timesteps: 150000
 n_envs: 8
 vec_env: dummy  # the residual wrapper runs per env
 residual: {baseline: kinematic_pi, scale: 0.1}
@@ -47,7 +50,7 @@ normalize: {enabled: true, norm_obs: true, norm_reward: true}
 # 1 mm better tracking earns (≈ 0.02 per step from the env's sharp term)
 reward_shaping: {correction: 2.0}
 eval:
-  freq: 200000
+  freq: 50000
   episodes: 2
   scenarios:
     lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0}
