@@ -46,13 +46,15 @@ hyperparams:
     net_arch: [128, 128]
     log_std_init: -1.5             # σ ≈ 0.22: exploration mostly beyond the dead zone (0.1)
 normalize: {enabled: true, norm_obs: true, norm_reward: true}
-# pay for the correction (agents.envs.RewardTerms): 10 |c|², i.e. 0.2 per step at the bound
-# c = 0.1 τ_max on both wheels, 2e-3 at 0.01 τ_max (what a +50 % payload needs), less than a
-# 1 mm better tracking earns (≈ 0.02 per step from the env's sharp term). Weight 2 (3 seeds,
-# 150k steps) was better than backstepping on 13 of 18 perturbed rows but up to 0.17 mm worse
-# on the circles, where backstepping is exact; weight 10 keeps every reference row within
-# 0.03 mm of backstepping (suite numbers in the branch report).
-reward_shaping: {correction: 10.0}
+# pay for the correction (agents.envs.RewardTerms): 30 |c|², i.e. 0.6 per step at the bound
+# c = 0.1 τ_max on both wheels, 6e-3 at 0.01 τ_max (what a +50 % payload needs). Weight 2 (3
+# seeds, 150k steps) was better than backstepping on 13 of 18 perturbed rows but up to 0.17 mm
+# worse on the circles, where backstepping is exact; weight 10 kept the reference rows within
+# 0.03 mm but was worse than backstepping under disturbance torques and pose noise (make bench:
+# disturbance_noise 2.29 mm against 1.65, noise_lemniscate 2.37 against 1.82); weight 30 (seed
+# 0, this config's evaluation) is within 0.04 mm of backstepping on every evaluation scenario
+# but the slip one, where it is better (14.0 mm against 16.2).
+reward_shaping: {correction: 30.0}
 eval:
   freq: 50000
   episodes: 2
@@ -62,5 +64,7 @@ eval:
     geometry_circle: {randomize: null, reference: circle, radius: 1.0, speed: 0.5, mismatch: {wheel_radius: 0.9, half_track: 1.1}}
     friction_lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0, friction: {viscous: 0.02, coulomb: 0.1}}
     flex_lowgrip: {randomize: null, reference: lemniscate, scale: 1.5, period: 15.0, plant: flexible, epsilon: 1.0e-2, grip: 0.3}
+    disturbance_noise: {randomize: null, reference: circle, radius: 1.0, speed: 0.5, disturbance: {kind: noise, amplitude: [1.0, 0.3]}}
+    noise_lemniscate: {randomize: null, reference: lemniscate, scale: 1.5, period: 30.0, noise: {pose: 0.005, wheel_speeds: 0.05}}
   baselines: [backstepping]
 checkpoint_freq: 0
