@@ -5,8 +5,11 @@ writes). It prints, on ``rmse_pos_ss`` (the headline):
 
 * each residual agent against the baseline it corrects: the scenarios where it is within
   1.05 × the baseline + 0.1 mm ("never worse") and where it is strictly better, over the
-  perturbed groups;
-* for each agent, the perturbed scenarios where it beats every baseline;
+  perturbed groups, and how many of those by a margin that means something (more than
+  :data:`CLEAR_ABS` and :data:`CLEAR_REL` of the baseline's value: two errors of a few
+  nanometres differ by float noise, not by control);
+* for each agent, the perturbed scenarios where it beats every baseline (with the same
+  margin count);
 * the best pure agent on the nominal references;
 * the agents' ``torque_rate`` against backstepping's on the same scenario.
 """
@@ -31,6 +34,17 @@ BASELINES = (
     "nn_backstepping",
     "slip_frenet",
 )
+
+
+#: a "clear" improvement: by more than this [m] ...
+CLEAR_ABS = 1e-6
+#: ... and by more than this fraction of the value it improves on
+CLEAR_REL = 0.01
+
+
+def _clearly(value: float, than: float) -> bool:
+    """``value`` is below ``than`` by more than :data:`CLEAR_ABS` and :data:`CLEAR_REL`."""
+    return than - value > max(CLEAR_ABS, CLEAR_REL * than)
 
 
 def _residual_of(card_dir: Path) -> dict[str, str]:
@@ -77,16 +91,26 @@ def main() -> None:
         for s in worse:
             print(f"    worse on {s}: {val[(s, a)] * 1e3:.3f} mm vs {val[(s, b)] * 1e3:.3f} mm")
         print(f"    strictly better on {len(better)}/{len(pb)} perturbed: {', '.join(better)}")
+        clear = [s for s in better if _clearly(val[(s, a)], val[(s, b)])]
+        print(
+            f"    of which by more than {CLEAR_ABS * 1e6:.0f} µm and {CLEAR_REL:.0%}: {len(clear)}"
+        )
     print()
     wins: dict[str, list[str]] = defaultdict(list)
+    clear_wins: dict[str, int] = defaultdict(int)
     for s in pert:
         base = [val[(s, b)] for b in BASELINES if (s, b) in val]
         for a in agents:
             if (s, a) in val and base and val[(s, a)] < min(base):
                 wins[a].append(s)
+                clear_wins[a] += _clearly(val[(s, a)], min(base))
     for a in agents:
         n = len([s for s in pert if (s, a) in val])
         print(f"{a}: beats every baseline on {len(wins[a])}/{n} perturbed: {', '.join(wins[a])}")
+        if wins[a]:
+            print(
+                f"    of which by more than {CLEAR_ABS * 1e6:.0f} µm and {CLEAR_REL:.0%}: {clear_wins[a]}"
+            )
     print()
     pure = [a for a in agents if a not in residual and any((s, a) in val for s in NOMINAL)]
     for a in pure:
