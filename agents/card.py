@@ -75,18 +75,12 @@ def versions() -> dict[str, str]:
 
 def _residual_entry(run: RunResult) -> dict[str, Any] | None:
     """The card's ``residual``: the config's, with the envelope of the training envs (their
-    nominal robot and step: :func:`agents.residual.trained_envelope`)."""
+    nominal robot and step: :func:`agents.residual.envelope_of`)."""
     if run.cfg.residual is None:
         return None
-    import gymnasium as gym
+    from .residual import envelope_of
 
-    from .residual import trained_envelope
-
-    env = gym.make(run.args.env, disable_env_checker=True, **run.env_kwargs)
-    try:
-        envelope = trained_envelope(env)
-    finally:
-        env.close()
+    envelope = envelope_of(run.args.env, run.env_kwargs)
     return jsonable({**dataclasses.asdict(run.cfg.residual), "envelope": envelope})
 
 

@@ -74,6 +74,7 @@ __all__ = [
     "GATE_RHO",
     "wrap_agent_env",
     "trained_envelope",
+    "envelope_of",
     "check_envelope",
     "in_envelope",
 ]
@@ -107,6 +108,16 @@ def trained_envelope(env: gym.Env[Any, Any]) -> dict[str, Any]:
     residual agent trained on it records in its card (module docstring, choice 6)."""
     cfg = env.unwrapped.config  # type: ignore[attr-defined]
     return {"robot": _robot_dict(cfg.robot), "dt": float(cfg.dt)}
+
+
+def envelope_of(env_id: str, env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """:func:`trained_envelope` of ``gym.make(env_id, **env_kwargs)`` (what a card records
+    of the envs its agent was trained on)."""
+    env = gym.make(env_id, disable_env_checker=True, **dict(env_kwargs))
+    try:
+        return trained_envelope(env)
+    finally:
+        env.close()
 
 
 def check_envelope(name: str, value: Any) -> dict[str, Any]:

@@ -22,7 +22,7 @@ env, seed 0) and its deterministic actions on them in ``tests/data/shipped_agent
 act so.
 
 ``envelope`` adds to the card of a shipped residual agent trained before cards recorded it the
-envelope of its training envs (:func:`agents.residual.trained_envelope` of the card's
+envelope of its training envs (:func:`agents.residual.envelope_of` of the card's
 ``env_id`` and ``env_kwargs``, what ``nh-envs train`` now writes).
 
 ``plot`` draws, per evaluation scenario, the mean and the min-max range over seeds of
@@ -158,10 +158,8 @@ def pin(names: list[str], fixture: Path = FIXTURE) -> Path:
 
 def envelope(names: list[str], root: Path = PRETRAINED) -> list[Path]:
     """Record the training envs' envelope in residual cards (module docstring)."""
-    import gymnasium as gym
-
     import nh_envs  # noqa: F401  (registers the ids)
-    from agents.residual import trained_envelope
+    from agents.residual import envelope_of
 
     done = []
     for name in names:
@@ -169,9 +167,7 @@ def envelope(names: list[str], root: Path = PRETRAINED) -> list[Path]:
         card = json.loads(path.read_text())
         if not card.get("residual"):
             raise SystemExit(f"{name} is not a residual agent")
-        env = gym.make(card["env_id"], disable_env_checker=True, **(card.get("env_kwargs") or {}))
-        card["residual"]["envelope"] = trained_envelope(env)
-        env.close()
+        card["residual"]["envelope"] = envelope_of(card["env_id"], card.get("env_kwargs") or {})
         path.write_text(json.dumps(card, indent=2) + "\n")
         done.append(path)
     return done
