@@ -56,6 +56,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..errors import unexpected_kwargs
 from ..validation import integer
 from . import rigid
 from .bounds import StateBounds, limit_row, state_bounds
@@ -114,11 +115,13 @@ class Plant(ABC):
     state_kinds: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, n_substeps: int | None = None, **options: Any) -> None:
-        unknown = sorted(set(options) - set(self.options))
+        unknown = [k for k in options if k not in self.options]
         if unknown:
-            raise TypeError(
-                f"plant {self.name!r} got unknown option(s) {unknown}; "
-                f"it accepts {sorted(self.options) + ['n_substeps']}"
+            raise unexpected_kwargs(
+                f"plant {self.name!r}",
+                unknown,
+                f"it accepts {sorted(self.options) + ['n_substeps']}",
+                what="option",
             )
         #: substeps per control period set by the user; None lets :meth:`n_substeps` choose
         self.fixed_substeps: int | None = (

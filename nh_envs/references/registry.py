@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from ..validation import known_keys
+from ..errors import unexpected_kwargs
 from .base import Reference
 from .curves import Circle, Line, Sine, VerticalLine
 from .lemniscates import FigureEight, Lemniscate
@@ -65,5 +65,8 @@ def make_reference(name_or_obj: str | Reference, **kwargs: Any) -> Reference:
             f"unknown reference {name_or_obj!r}; choose one of {sorted(REFERENCES)} "
             "or pass a Reference"
         ) from None
-    known_keys(f"reference {name_or_obj!r}", kwargs, sorted(_init_kwargs(cls)))
+    valid = sorted(_init_kwargs(cls))
+    unknown = [k for k in kwargs if k not in valid]
+    if unknown:
+        raise unexpected_kwargs(f"reference {name_or_obj!r}", unknown, f"valid: {valid}")
     return cls(**{k: _json_to_py(v) for k, v in kwargs.items()})
