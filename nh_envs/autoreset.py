@@ -21,7 +21,8 @@ https://farama.org/Vector-Autoreset-Mode) and expose it as an attribute and in
 ``SyncVectorEnv`` assembles the infos of its sub-envs (``VectorEnv._add_info``).
 
 The functions here build those infos from the native env's batched ones (``(N, ...)`` arrays in
-nested dicts, without masks); :class:`~nh_envs.vector.NonholonomicVectorEnv` calls them.
+nested dicts; keys that begin with ``_`` are masks); :class:`~nh_envs.vector.NonholonomicVectorEnv`
+calls them.
 """
 
 from __future__ import annotations
@@ -39,7 +40,9 @@ __all__ = [
     "put_rows",
     "scatter_rows",
     "split_reset_mask",
+    "stack_rows",
     "take_rows",
+    "unmask",
     "with_masks",
 ]
 
@@ -92,8 +95,8 @@ def split_reset_mask(
 
 
 def with_masks(info: Mapping[str, Any], mask: np.ndarray) -> dict[str, Any]:
-    """``info`` with Gymnasium's mask ``"_k"`` = ``mask`` next to every key ``k`` (recursively),
-    a copy of ``mask`` each."""
+    """A batched ``info`` without masks, with Gymnasium's mask ``"_k"`` = ``mask`` next to every
+    key ``k`` (recursively; a copy of ``mask`` each)."""
     out: dict[str, Any] = {}
     for key, value in info.items():
         out[key] = with_masks(value, mask) if isinstance(value, Mapping) else value
@@ -101,8 +104,19 @@ def with_masks(info: Mapping[str, Any], mask: np.ndarray) -> dict[str, Any]:
     return out
 
 
+def unmask(info: dict[str, Any], keys: Any, rows: np.ndarray) -> None:
+    """Clear the masks of ``keys`` (and of everything nested under them) at ``rows``, in place:
+    those rows do not report them (a sub-env whose step failed reports only its errors)."""
+    for key in keys:
+        if key not in info:
+            continue
+        info[f"_{key}"][rows] = False
+        if isinstance(info[key], Mapping):
+            unmask(info[key], [k for k in info[key] if not k.startswith("_")], rows)
+
+
 def take_rows(info: Mapping[str, Any], idx: np.ndarray) -> dict[str, Any]:
-    """The rows ``idx`` of every array of a batched info (recursively, copies)."""
+    """The rows ``idx`` of every array of a batched info, masks included (recursively, copies)."""
     return {
         k: take_rows(v, idx) if isinstance(v, Mapping) else np.asarray(v)[idx]
         for k, v in info.items()
@@ -110,9 +124,9 @@ def take_rows(info: Mapping[str, Any], idx: np.ndarray) -> dict[str, Any]:
 
 
 def put_rows(info: dict[str, Any], rows: Mapping[str, Any], idx: np.ndarray) -> None:
-    """Write the rows' infos ``rows`` (arrays of ``len(idx)`` rows) into the batched ``info``
-    at ``idx``, in place (recursively; the keys of ``rows`` that ``info`` lacks are left out,
-    as the rows of a batch share one layout)."""
+    """Write the rows' infos ``rows`` (arrays of ``len(idx)`` rows, masks included) into the
+    batched ``info`` at ``idx``, in place (recursively; the batch and the rows share one
+    layout, and keys that ``info`` lacks are left out)."""
     for k, v in rows.items():
         if k not in info:
             continue
@@ -122,33 +136,58 @@ def put_rows(info: dict[str, Any], rows: Mapping[str, Any], idx: np.ndarray) -> 
             info[k][idx] = v
 
 
+def _full(values: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
+    """An ``n``-row array holding ``values`` at rows ``idx``: zeros (False, None) elsewhere."""
+    if values.dtype == object:
+        full = np.full((n, *values.shape[1:]), None, dtype=object)
+    else:
+        full = np.zeros((n, *values.shape[1:]), dtype=values.dtype)
+    full[idx] = values
+    return full
+
+
 def scatter_rows(rows: Mapping[str, Any], idx: np.ndarray, n: int) -> dict[str, Any]:
-    """A batched info of ``n`` rows holding ``rows`` (arrays of ``len(idx)`` rows) at ``idx``,
-    with masks: what ``SyncVectorEnv`` gives when only the sub-envs ``idx`` report (zeros,
-    False or None elsewhere, ``"_k"`` True at ``idx``)."""
-    mask = np.zeros(n, dtype=bool)
-    mask[idx] = True
+    """A batched info of ``n`` rows holding the rows' infos ``rows`` (``len(idx)`` rows, masks
+    included) at ``idx``: what ``SyncVectorEnv`` gives when only the sub-envs ``idx`` report
+    (zeros, False or None and masks False elsewhere)."""
     out: dict[str, Any] = {}
     for key, value in rows.items():
         if isinstance(value, Mapping):
             out[key] = scatter_rows(value, idx, n)
         else:
-            v = np.asarray(value)
-            if v.dtype == object:
-                full = np.full((n, *v.shape[1:]), None, dtype=object)
-            else:
-                full = np.zeros((n, *v.shape[1:]), dtype=v.dtype)
-            full[idx] = v
-            out[key] = full
-        out[f"_{key}"] = mask.copy()
+            out[key] = _full(np.asarray(value), idx, n)
+    return out
+
+
+def stack_rows(infos: list[Mapping[str, Any]]) -> dict[str, Any]:
+    """The batched info of the single envs' infos ``infos`` (one per row), with masks: each
+    key's values stacked (tuples become rows of an array), where only some rows report a key
+    zeros elsewhere and its mask False there. The native env's looped mode assembles its infos
+    with it (the layout of the batched mode)."""
+    n = len(infos)
+    keys: dict[str, None] = {}
+    for inf in infos:
+        keys.update(dict.fromkeys(inf))
+    out: dict[str, Any] = {}
+    for key in keys:
+        have = [i for i, inf in enumerate(infos) if key in inf]
+        mask = np.zeros(n, dtype=bool)
+        mask[have] = True
+        first = infos[have[0]][key]
+        if isinstance(first, Mapping):
+            sub = stack_rows([infos[i][key] for i in have])
+            out[key] = sub if len(have) == n else scatter_rows(sub, np.array(have), n)
+        else:
+            values = np.array([infos[i][key] for i in have])
+            out[key] = values if len(have) == n else _full(values, np.array(have), n)
+        out[f"_{key}"] = mask
     return out
 
 
 def final_infos(obs: np.ndarray, info: Mapping[str, Any], done: np.ndarray) -> dict[str, Any]:
     """``final_obs``, ``final_info`` and their masks of a ``SAME_STEP`` step whose rows ``done``
     ended: ``final_obs[i]`` the last observation of row ``i`` (``None`` where not done),
-    ``final_info`` the step's info of those rows (without masks: :func:`scatter_rows` adds
-    them)."""
+    ``final_info`` the step's info (with masks) of those rows, zeros and masks False elsewhere."""
     n = done.shape[0]
     idx = np.flatnonzero(done)
     final_obs = np.full(n, None, dtype=object)

@@ -246,3 +246,36 @@ def test_disabled_refuses_to_step_a_row_that_ended():
         venv.step(a)
     venv.reset(options={"reset_mask": np.array([False, True])})
     venv.step(a)  # every row was reset: steps on
+
+
+@pytest.mark.parametrize("mode", MODES, ids=[m.name for m in MODES])
+def test_record_episode_statistics_reads_the_mode(mode):
+    """Gymnasium's vector RecordEpisodeStatistics reads metadata["autoreset_mode"]: over the
+    native env it records each episode's length and return (returns to 1e-12), counted here
+    from the rollout. (Over SyncVectorEnv in DISABLED mode Gymnasium 1.4 records them wrong:
+    SyncVectorEnv.reset pops options["reset_mask"] before the wrapper reads it.)"""
+    from gymnasium.wrappers.vector import RecordEpisodeStatistics
+
+    env_id, kw, steps = CASES[0]
+    native = RecordEpisodeStatistics(_pair(env_id, kw, mode)[0])
+    native.reset(seed=5)
+    rng = np.random.default_rng(1)
+    length, ret = np.zeros(N, dtype=int), np.zeros(N)
+    lengths, returns = [], []
+    restart = np.zeros(N, dtype=bool)  # NEXT_STEP: the row resets in this step (not counted)
+    for _ in range(steps):
+        _, r, te, tr, _ = native.step(rng.uniform(-1.0, 1.0, (N, 2)).astype(np.float32))
+        counted = ~restart if mode is AutoresetMode.NEXT_STEP else np.ones(N, dtype=bool)
+        length[counted] += 1
+        ret[counted] += r[counted]
+        done = te | tr
+        for i in np.flatnonzero(done).tolist():
+            lengths.append(int(length[i]))
+            returns.append(float(ret[i]))
+        length[done], ret[done] = 0, 0.0
+        restart = done
+        if mode is AutoresetMode.DISABLED and done.any():
+            native.reset(options={"reset_mask": done})
+    assert len(lengths) >= 3
+    assert [int(x) for x in native.length_queue] == lengths
+    np.testing.assert_allclose(native.return_queue, returns, rtol=0.0, atol=1e-12)

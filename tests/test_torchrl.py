@@ -26,7 +26,7 @@ ALL_IDS = sorted(ENV_IDS)
 
 @pytest.mark.parametrize("env_id", ALL_IDS)
 def test_gym_env_builds_and_passes_check_env_specs(env_id):
-    env = GymEnv(env_id, duration=0.2)
+    env = GymEnv(env_id, duration=8 * ENV_IDS[env_id]["dt"])  # 8-step episodes
     assert env.wrapper_frame_skip == 1  # frameskip was dropped, not applied by the env
     check_env_specs(env, seed=0)
     td = env.rollout(12, break_when_any_done=False)  # crosses the end of an episode
@@ -41,7 +41,15 @@ def test_gym_env_without_kwargs_passes_check_env_specs():
     env.close()
 
 
-@pytest.mark.parametrize("mode", ["same_step", "disabled"])
+# TorchRL 0.14's info reader of a SAME_STEP env (terminal_obs_reader) infers one spec per
+# top-level info key and takes a nested dict for one tensor: the nested "measurement" info fails
+# check_env_specs, so a TorchRL user passes measurement_info=False (docs/compatibility.md).
+# DISABLED reads no infos.
+@pytest.mark.parametrize(
+    "mode, vkw",
+    [("same_step", {"measurement_info": False}), ("disabled", {})],
+    ids=["same_step", "disabled"],
+)
 @pytest.mark.parametrize(
     "env_id, kw",
     [
@@ -53,9 +61,14 @@ def test_gym_env_without_kwargs_passes_check_env_specs():
         ),
     ],
 )
-def test_gym_wrapper_over_the_native_vector_env(env_id, kw, mode):
+def test_gym_wrapper_over_the_native_vector_env(env_id, kw, mode, vkw):
     venv = gym.make_vec(
-        env_id, num_envs=4, vectorization_mode="vector_entry_point", autoreset_mode=mode, **kw
+        env_id,
+        num_envs=4,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=mode,
+        **vkw,
+        **kw,
     )
     env = GymWrapper(venv)
     assert env.batch_size == torch.Size([4])
