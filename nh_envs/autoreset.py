@@ -35,7 +35,7 @@ from gymnasium.vector import AutoresetMode
 
 __all__ = [
     "AUTORESET_MODES",
-    "autoreset_mode",
+    "parse_autoreset_mode",
     "final_infos",
     "put_rows",
     "scatter_rows",
@@ -54,7 +54,7 @@ AUTORESET_MODES: dict[str, AutoresetMode] = {
 }
 
 
-def autoreset_mode(value: Any) -> AutoresetMode:
+def parse_autoreset_mode(value: Any) -> AutoresetMode:
     """``autoreset_mode=`` as an :class:`AutoresetMode`: the enum, its value (``"SameStep"``)
     or its name in any case (``"same_step"``, ``"SAME_STEP"``)."""
     if isinstance(value, AutoresetMode):

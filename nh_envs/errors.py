@@ -14,7 +14,10 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-__all__ = ["NotApplicableError", "unexpected_kwargs"]
+__all__ = ["NotApplicableError", "UNEXPECTED_KWARG", "unexpected_kwargs"]
+
+#: Python's phrase for an unknown keyword argument (``def f(**named)`` raises it)
+UNEXPECTED_KWARG = "got an unexpected keyword argument"
 
 
 class NotApplicableError(ValueError):
@@ -31,6 +34,5 @@ def unexpected_kwargs(
     if not names:
         raise ValueError("unexpected_kwargs needs at least one unknown name")
     return TypeError(
-        f"{owner} got an unexpected keyword argument '{names[0]}'; "
-        f"unknown {what}(s) {sorted(names)}; {valid}"
+        f"{owner} {UNEXPECTED_KWARG} '{names[0]}'; unknown {what}(s) {sorted(names)}; {valid}"
     )

@@ -58,6 +58,9 @@ def test_vector_env_unknown_kwarg(env_id):
             env_id, num_envs=2, vectorization_mode="vector_entry_point", frameskip=4, zz_second=1
         )
     _check_env_message(env_id, str(err.value))
+    assert "vector env's own kwargs ['num_envs', 'autoreset_mode', 'measurement_info']" in str(
+        err.value
+    )
 
 
 def test_the_first_unknown_name_in_call_order_is_named():
