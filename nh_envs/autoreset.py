@@ -27,7 +27,7 @@ calls them.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -159,7 +159,7 @@ def scatter_rows(rows: Mapping[str, Any], idx: np.ndarray, n: int) -> dict[str, 
     return out
 
 
-def stack_rows(infos: list[Mapping[str, Any]]) -> dict[str, Any]:
+def stack_rows(infos: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """The batched info of the single envs' infos ``infos`` (one per row), with masks: each
     key's values stacked (tuples become rows of an array), where only some rows report a key
     zeros elsewhere and its mask False there. The native env's looped mode assembles its infos
