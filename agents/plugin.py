@@ -1,7 +1,7 @@
 """The agents as installed policies: the entry point ``agents`` of ``nh_envs.policies``.
 
 :data:`plugin` lists the shipped agents (``agents/pretrained/``), loads an agent directory
-given as a path (a pickle-based one only with ``trust_pickle=True``: :mod:`agents.legacy`),
+given as a path (a pickle-based one only with ``trust_pickle=True``: :mod:`agents.files.legacy`),
 runs ``nh-envs train``, ``nh-envs sweep`` and ``nh-envs export``. It needs torch and stable-baselines3 (the ``rl``
 extra); without them ``names()`` raises an ``ImportError`` naming the install, and
 ``nh-envs list`` shows the agents as unavailable. :class:`AgentFactory` is the picklable recipe
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .load import AGENT_FILES, PICKLE_SUFFIXES, load, shipped
+from .files.load import AGENT_FILES, PICKLE_SUFFIXES, load, shipped
 
 __all__ = ["AgentFactory", "AgentsPlugin", "plugin"]
 
@@ -60,7 +60,7 @@ class AgentFactory:
     source: str  # the shipped agent's name or the agent directory's absolute path
     observation_mode: str = "task"
     tasks: tuple[str, ...] | None = None
-    trust_pickle: bool = False  # a pickle-based agent may be loaded (agents.legacy)
+    trust_pickle: bool = False  # a pickle-based agent may be loaded (agents.files.legacy)
     kind = "agent"
 
     @classmethod
@@ -116,28 +116,28 @@ class AgentsPlugin:
         self, src: str, out: str, overwrite: bool = False, env_id: str | None = None
     ) -> Path:
         """``nh-envs export SRC --out DIR``: a trusted SB3 model directory to the safe format
-        (it UNPICKLES ``src``: :func:`agents.export.export`)."""
+        (it UNPICKLES ``src``: :func:`agents.files.export.export`)."""
         _require_rl()
-        from .export import export
+        from .files.export import export
 
         return export(src, out, overwrite=overwrite, env_id=env_id)
 
     def train(self, argv: Sequence[str]) -> int:
-        """``nh-envs train ARGV`` (:mod:`agents.cli`)."""
+        """``nh-envs train ARGV`` (:mod:`agents.training.cli`)."""
         missing = _missing("stable_baselines3", "torch")
         if missing:
             raise ImportError(
                 f"nh-envs train needs torch and stable-baselines3 ({missing} is missing): "
                 f"{_RL_HINT}"
             )
-        from .cli import main_train
+        from .training.cli import main_train
 
         return int(main_train(list(argv)) or 0)
 
     def sweep(self, config: str, *, out: str | None = None, resume: bool = False) -> int:
-        """``nh-envs sweep CONFIG`` (:mod:`agents.sweep`; Ray is initialised by the caller)."""
+        """``nh-envs sweep CONFIG`` (:mod:`agents.training.sweep`; Ray is initialised by the caller)."""
         _require_rl()
-        from .sweep import sweep_command
+        from .training.sweep import sweep_command
 
         return sweep_command(config, out=out, resume=resume)
 

@@ -22,6 +22,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from nh_envs.measurement import MEASUREMENT_NAMES, MeasurementLayout
+
 from .base import Baseline
 
 __all__ = ["Measured", "read_measurement", "lib", "torque_rows"]
@@ -50,10 +52,20 @@ class Measured(NamedTuple):
     dwr: Any  # [rad/s²]
 
 
-_FIELDS = (
-    "time", "x", "y", "theta", "v", "omega", "wheel_speed_R", "wheel_speed_L",
-    "ref_x", "ref_y", "ref_theta", "ref_v", "ref_omega", "ref_dv", "ref_domega",
-)  # fmt: skip
+# the measurement's field names grouped as in info["measurement"] (the core's layout, applied
+# to the names themselves): "pose" -> ("x", "y", "theta"), "reference" -> {"pose": ...} ...
+_NAMES = MeasurementLayout().info(MEASUREMENT_NAMES)
+_REF = _NAMES["reference"]
+#: the fields :class:`Measured` holds, in its order
+_FIELDS: tuple[str, ...] = (
+    _NAMES["time"],
+    *_NAMES["pose"],
+    *_NAMES["velocity"],
+    *_NAMES["wheel_speeds"],
+    *_REF["pose"],
+    *_REF["velocity"],
+    *_REF["acceleration"],
+)
 
 
 def read_measurement(b: Baseline, obs: np.ndarray) -> Measured:

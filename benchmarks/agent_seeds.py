@@ -22,7 +22,7 @@ env, seed 0) and its deterministic actions on them in ``tests/data/shipped_agent
 act so.
 
 ``envelope`` adds to the card of a shipped residual agent trained before cards recorded it the
-envelope of its training envs (:func:`agents.residual.envelope_of` of the card's
+envelope of its training envs (:func:`agents.wrappers.residual.envelope_of` of the card's
 ``env_id`` and ``env_kwargs``, what ``nh-envs train`` now writes).
 
 ``plot`` draws, per evaluation scenario, the mean and the min-max range over seeds of
@@ -159,7 +159,7 @@ def pin(names: list[str], fixture: Path = FIXTURE) -> Path:
 def envelope(names: list[str], root: Path = PRETRAINED) -> list[Path]:
     """Record the training envs' envelope in residual cards (module docstring)."""
     import nh_envs  # noqa: F401  (registers the ids)
-    from agents.residual import envelope_of
+    from agents.wrappers.residual import envelope_of
 
     done = []
     for name in names:

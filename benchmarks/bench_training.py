@@ -6,7 +6,7 @@ SB3's PPO (``MlpPolicy``, ``n_steps=256``, ``batch_size=256``, ``n_epochs`` of
 * ``nh-envs adapter``: ``nh_envs/Tracking-v0`` through :class:`agents.NativeVecEnv` (the
   batched native vector env; with ``randomize=`` in ``--env-kwargs`` its looped mode);
 * ``nh-envs DummyVecEnv``: the same env through SB3's ``DummyVecEnv`` of single envs, as
-  ``agents.envs.make_env_fn`` builds them (``Monitor(LeanInfo(gym.make(...)))``);
+  ``agents.training.envs.make_env_fn`` builds them (``Monitor(LeanInfo(gym.make(...)))``);
 * ``Pendulum-v1 DummyVecEnv``: Gymnasium's ``Pendulum-v1`` through ``DummyVecEnv`` of
   ``Monitor``-wrapped envs (SB3's ``make_vec_env``),
 
@@ -36,8 +36,8 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 import nh_envs  # noqa: F401
-from agents.envs import make_env_fn
-from agents.vec_env import NativeVecEnv
+from agents.training.envs import make_env_fn
+from agents.wrappers.vec_env import NativeVecEnv
 
 ENV_ID = "nh_envs/Tracking-v0"
 N_STEPS = 256

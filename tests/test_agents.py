@@ -18,11 +18,11 @@ pytest.importorskip("stable_baselines3")
 pytest.importorskip("torch")
 
 import agents  # noqa: E402
-from agents.cli import main_train, parse_train_args  # noqa: E402
-from agents.config import AgentConfig, TrainArgs, load_config  # noqa: E402
-from agents.load import AgentLoadError, load  # noqa: E402
-from agents.residual import ResidualWrapper  # noqa: E402
-from agents.training import train  # noqa: E402
+from agents.files.load import AgentLoadError, load  # noqa: E402
+from agents.training.cli import main_train, parse_train_args  # noqa: E402
+from agents.training.config import AgentConfig, TrainArgs, load_config  # noqa: E402
+from agents.training.trainer import train  # noqa: E402
+from agents.wrappers.residual import ResidualWrapper  # noqa: E402
 
 ENV_ID = "nh_envs/Tracking-v0"
 ENV_KW = {"duration": 1.0, "reference": "circle"}
@@ -117,19 +117,19 @@ def test_short_seeded_run_is_deterministic(tmp_path, algo):
 
 
 def test_save_load_predict_round_trip(tmp_path, monkeypatch):
-    import agents.training
+    import agents.training.trainer
 
     env = gym.make("nh_envs/Tracking-v0", **ENV_KW)
     obs, _ = env.reset(seed=5)
     batch = np.stack([obs, obs * 0.5])
     expected = {}
-    save = agents.training._save
+    save = agents.training.trainer._save
 
     def spy(model, venv, cfg, out):  # the trained model as it is in memory, before saving
         expected["a"] = model.predict(venv.normalize_obs(batch), deterministic=True)[0]
         return save(model, venv, cfg, out)
 
-    monkeypatch.setattr(agents.training, "_save", spy)
+    monkeypatch.setattr(agents.training.trainer, "_save", spy)
     out = _train(tmp_path, "ppo", "rt")
     pol = agents.load(out)
     assert pol.observation_mode == "task" and pol.tasks == ("tracking",)
@@ -294,7 +294,7 @@ def test_residual_with_zero_correction_is_the_baseline(baseline):
 
 
 def test_residual_agent_trains_loads_and_wraps(tmp_path):
-    from agents.residual import trained_envelope
+    from agents.wrappers.residual import trained_envelope
 
     out = _train(tmp_path, "ppo", "res", residual={"baseline": "backstepping", "scale": 0.2})
     pol = load(out)
@@ -323,7 +323,7 @@ def test_residual_agent_trains_loads_and_wraps(tmp_path):
     ],
 )
 def test_residual_off_its_envelope_is_its_baseline_whatever_it_outputs(env_id, kw):
-    from agents.residual import in_envelope, trained_envelope
+    from agents.wrappers.residual import in_envelope, trained_envelope
 
     home = trained_envelope(gym.make(ENV_ID))
     assert not in_envelope(gym.make(env_id, **kw), home)
@@ -352,7 +352,7 @@ def test_residual_off_its_envelope_is_its_baseline_whatever_it_outputs(env_id, k
     ],
 )
 def test_residual_envelope_is_validated(envelope, match):
-    from agents.residual import trained_envelope
+    from agents.wrappers.residual import trained_envelope
 
     if envelope is None:  # a good one, with a bad dt
         envelope = {**trained_envelope(gym.make(ENV_ID)), "dt": -1.0}
@@ -368,7 +368,7 @@ def test_untrained_residual_agent_is_its_baseline(baseline):
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from agents.residual import zero_action_mean
+    from agents.wrappers.residual import zero_action_mean
 
     kw = {"reference": "lemniscate", "mismatch": {"mass": 1.5, "inertia": 1.5}}
     venv = DummyVecEnv(
@@ -406,8 +406,8 @@ SEEDED_AGENTS = (
 def test_shipped_agent_reproduces_its_card(name):
     """Loaded with agents.load, the shipped agent reaches its card's final_eval (within 10 %
     or 0.05 mm) on the card's evaluation scenarios and seeds."""
-    from agents.config import AgentConfig
-    from agents.evaluation import evaluate_scenarios
+    from agents.training.config import AgentConfig
+    from agents.training.evaluation import evaluate_scenarios
 
     if name not in agents.shipped():
         pytest.skip(f"{name} is not shipped")
@@ -447,7 +447,7 @@ def test_shipped_agents_load_and_run_the_smoke_suite():
 
 
 def test_reward_shaping_is_potential_based():
-    from agents.envs import DistanceShaping
+    from agents.training.envs import DistanceShaping
 
     plain = gym.make("nh_envs/Parking-v0", duration=1.0)
     shaped = DistanceShaping(gym.make("nh_envs/Parking-v0", duration=1.0), 2.0, 0.9)
@@ -466,7 +466,7 @@ def test_reward_shaping_is_potential_based():
 
 
 def test_invalid_arguments_name_the_class_and_field(tmp_path):
-    from agents.config import EvalConfig, NormalizeConfig, ResidualConfig
+    from agents.training.config import EvalConfig, NormalizeConfig, ResidualConfig
 
     cases = [
         (lambda: AgentConfig(timesteps=0), ValueError, r"AgentConfig\.timesteps"),

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import nh_envs  # noqa: F401
-from agents.envs import RewardTerms
-from agents.features import FEATURE_NAMES, I_MAX, T_LEAK, FeatureWrapper
-from agents.residual import DEAD_ZONE, ResidualWrapper, dead_zone, wrap_agent_env
+from agents.training.envs import RewardTerms
+from agents.wrappers.features import FEATURE_NAMES, I_MAX, T_LEAK, FeatureWrapper
+from agents.wrappers.residual import DEAD_ZONE, ResidualWrapper, dead_zone, wrap_agent_env
 from nh_envs.dynamics.rigid import inverse_dynamics
 
 KW = {"reference": "lemniscate", "scale": 1.5, "period": 30.0, "duration": 2.0}
@@ -112,9 +112,9 @@ def test_short_training_on_the_features_improves_the_reward(tmp_path):
     import torch
     from stable_baselines3.common.utils import set_random_seed
 
-    from agents.algorithms import build_model
-    from agents.config import AgentConfig
-    from agents.envs import make_training_venv
+    from agents.training.algorithms import build_model
+    from agents.training.config import AgentConfig
+    from agents.training.envs import make_training_venv
 
     torch.set_num_threads(1)
     kw = {"reference": "circle", "radius": 1.0, "speed": 0.3, "duration": 3.0}

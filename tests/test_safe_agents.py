@@ -22,10 +22,10 @@ pytest.importorskip("torch")
 pytest.importorskip("safetensors")
 
 import agents  # noqa: E402
-from agents.export import export  # noqa: E402
-from agents.legacy import UnsafeAgentWarning  # noqa: E402
-from agents.load import AgentLoadError, load  # noqa: E402
-from agents.safe_format import STATS_FILE, WEIGHTS_FILE, sha256  # noqa: E402
+from agents.files.export import export  # noqa: E402
+from agents.files.legacy import UnsafeAgentWarning  # noqa: E402
+from agents.files.load import AgentLoadError, load  # noqa: E402
+from agents.files.safe_format import STATS_FILE, WEIGHTS_FILE, sha256  # noqa: E402
 from nh_envs.bench.cli import main  # noqa: E402
 
 #: observations -> deterministic actions of every shipped agent, computed with the

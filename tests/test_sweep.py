@@ -20,8 +20,8 @@ import yaml
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("torch")
 
-from agents.config import TrainArgs  # noqa: E402
-from agents.sweep_config import expand, load_sweep  # noqa: E402
+from agents.training.config import TrainArgs  # noqa: E402
+from agents.training.sweep_config import expand, load_sweep  # noqa: E402
 from nh_envs.bench.cli import main  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -75,7 +75,7 @@ def test_sweep_files_resolve_and_errors_name_the_key(tmp_path):
 def test_train_reports_each_periodic_evaluation(tmp_path):
     """The hook ``train(args, on_eval=...)``: called after each periodic evaluation with what
     the card's evaluation history records."""
-    from agents.training import train
+    from agents.training.trainer import train
 
     cfg = {
         "algo": "ppo",

@@ -16,9 +16,9 @@ from stable_baselines3.common.monitor import Monitor  # noqa: E402
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize  # noqa: E402
 
 import agents  # noqa: E402
-from agents.config import AgentConfig, ResidualConfig, TrainArgs, resolve_run  # noqa: E402
-from agents.envs import make_env_fn, make_training_venv, monitor_rows  # noqa: E402
-from agents.vec_env import NativeVecEnv  # noqa: E402
+from agents.training.config import AgentConfig, ResidualConfig, TrainArgs, resolve_run  # noqa: E402
+from agents.training.envs import make_env_fn, make_training_venv, monitor_rows  # noqa: E402
+from agents.wrappers.vec_env import NativeVecEnv  # noqa: E402
 
 RANDOMIZE = {
     "payload": [0.9, 1.5],
@@ -28,7 +28,7 @@ RANDOMIZE = {
 
 
 def _pair(env_id, n, seed, kw, shaping=None):
-    """(DummyVecEnv as agents.envs builds it, NativeVecEnv), both seeded ``seed``."""
+    """(DummyVecEnv as agents.training.envs builds it, NativeVecEnv), both seeded ``seed``."""
     gamma = 0.99
     dist = {"distance": shaping} if shaping else None
     dummy = DummyVecEnv([make_env_fn(env_id, kw, None, dist, gamma) for _ in range(n)])
@@ -233,7 +233,7 @@ def test_training_venv_choice():
 
 def test_shipped_configs_keep_dummy_vec_env():
     """The shipped agents were trained through DummyVecEnv: their configs say so."""
-    from agents.config import CONFIG_DIR, load_config
+    from agents.training.config import CONFIG_DIR, load_config
 
     for p in sorted(CONFIG_DIR.glob("*.yaml")):
         assert load_config(p, p.stem.split("_")[0], "tracking").vec_env == "dummy", p.name
@@ -243,7 +243,7 @@ def test_tensorboard_run_writes_an_events_file(tmp_path):
     pytest.importorskip("tensorboard")
     import yaml
 
-    from agents.cli import main_train
+    from agents.training.cli import main_train
 
     cfg = {
         "algo": "ppo",
@@ -266,9 +266,16 @@ def test_tensorboard_run_writes_an_events_file(tmp_path):
     argv += ["--out", str(tmp_path / "run"), "--no-progress", "--tensorboard", str(tb)]
     assert main_train(argv) == 0
     assert list(tb.rglob("events.out.tfevents.*"))
-    from agents.cli import parse_train_args
+    from agents.training.cli import parse_train_args
 
     assert parse_train_args(["--algo", "ppo", "--tensorboard", "--no-progress"]).tensorboard is True
     assert parse_train_args(["--algo", "ppo"]).tensorboard is False
     with pytest.raises(ValueError, match="tensorboard"):
         TrainArgs(algo="ppo", tensorboard="")
+
+
+def test_native_vec_env_refuses_an_id_of_another_vector_env():
+    with pytest.raises(TypeError, match=r"NativeVecEnv needs an nh_envs id.*CartPole-v1"):
+        NativeVecEnv("CartPole-v1", 2)
+    with pytest.raises(TypeError, match=r"Pendulum-v1.*vector entry point None"):
+        NativeVecEnv("Pendulum-v1", 2)

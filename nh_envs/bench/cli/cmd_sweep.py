@@ -1,5 +1,5 @@
 """``nh-envs sweep``: a hyperparameter sweep with Ray Tune, by the installed policy package that
-has one (the agents package's ``agents.sweep``, through its entry point; it needs
+has one (the agents package's ``agents.training.sweep``, through its entry point; it needs
 ``pip install 'nh-envs[rl,ray]'``)."""
 
 from __future__ import annotations

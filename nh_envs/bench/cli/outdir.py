@@ -1,5 +1,5 @@
 """``--out DIR``, checked before any work starts (``nh-envs bench``; ``nh-envs train`` applies
-the same :func:`nh_envs.validation.output_dir` in ``agents.cli``).
+the same :func:`nh_envs.validation.output_dir` in ``agents.training.cli``).
 
 :func:`check_out_dir` refuses an ``--out`` that is a file, one that cannot be created or written,
 and a non-empty directory unless ``--overwrite`` is given: the refusal names the files in the

@@ -1,6 +1,6 @@
 """Hyperparameter sweeps with Ray Tune: ``nh-envs sweep SWEEP.yaml`` (:func:`run_sweep`).
 
-The sweep file (:mod:`agents.sweep_config`) gives the variants and the seeds; every (variant,
+The sweep file (:mod:`agents.training.sweep_config`) gives the variants and the seeds; every (variant,
 seed) is a Tune trial ``v<i>_s<seed>``. A trial writes its config (the base with the variant's
 values) to ``config.yaml`` in its Tune directory and calls :func:`agents.training.train` on it
 (what ``nh-envs train --config config.yaml --seed S`` runs, without SB3 checkpoints), reporting
@@ -56,7 +56,7 @@ def _trial(config: dict[str, Any], sweep: SweepConfig) -> None:
     import yaml
     from ray import tune
 
-    from .training import train
+    from .trainer import train
 
     done = tune.get_checkpoint()
     if done is not None:  # restored after its final report: the trial had finished

@@ -6,9 +6,9 @@
                   [--residual-scale X] [--checkpoint-freq N] [--checkpoint-dir DIR]
                   [--tensorboard [DIR]] [--no-progress]
 
-``python -m agents.cli ...`` runs the same thing. The command line is recorded in the card.
+``python -m agents.training.cli ...`` runs the same thing. The command line is recorded in the card.
 Before anything is built, the config is read and checked and ``--out`` is checked
-(:func:`agents.config.check_out_dir`: a non-empty directory needs ``--overwrite``, which
+(:func:`agents.training.config.check_out_dir`: a non-empty directory needs ``--overwrite``, which
 replaces the run's own files only). A usage error ends in one ``error: ...`` line (exit 2);
 the other errors are raised, for ``nh-envs train`` to print as one line.
 """
@@ -23,8 +23,8 @@ from typing import TYPE_CHECKING, NoReturn
 
 from nh_envs.validation import integer, real
 
+from ..wrappers.residual import MAX_SCALE
 from .algorithms import ALGOS
-from .residual import MAX_SCALE
 
 if TYPE_CHECKING:
     from .config import TrainArgs
@@ -119,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def parse_train_args(argv: Sequence[str]) -> TrainArgs:
-    """``argv`` -> :class:`agents.config.TrainArgs` (errors exit through argparse)."""
+    """``argv`` -> :class:`agents.training.config.TrainArgs` (errors exit through argparse)."""
     return _parse(argv)[0]
 
 
@@ -172,7 +172,7 @@ def main_train(argv: Sequence[str] | None = None) -> int:
     args, ns = _parse(argv)
     cfg, _, _ = resolve_run(args)  # a bad config fails now, not after the imports
     check_out_dir(args.out, train_outputs(args, cfg), overwrite=ns.overwrite)
-    from .training import train
+    from .trainer import train
 
     out = train(args)
     print(f"wrote {out}/ (card.json, model.safetensors, learning_curve.png)")

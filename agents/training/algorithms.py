@@ -24,7 +24,7 @@ ALGOS = ("ppo", "sac", "td3")
 
 
 class ModelConfig(Protocol):
-    """What :func:`build_model` reads of an :class:`agents.config.AgentConfig`."""
+    """What :func:`build_model` reads of an :class:`agents.training.config.AgentConfig`."""
 
     @property
     def algo(self) -> str: ...

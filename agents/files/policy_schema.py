@@ -1,5 +1,5 @@
 """The ``policy`` entry of an agent card: the SB3 policy class, its constructor arguments and
-its observation and action spaces, as plain JSON (agents/safe_format.py writes and reads it).
+its observation and action spaces, as plain JSON (agents/files/safe_format.py writes and reads it).
 
 Class-valued arguments (activation, features extractor, optimizer) are stored by name and must
 come from a fixed list, so reading a card never imports or builds anything it names freely.
@@ -12,7 +12,7 @@ from typing import Any
 
 from nh_envs.validation import InvalidTypeError, boolean, choice, integer, is_real, known_keys, real
 
-from .algorithms import algo_class
+from ..training.algorithms import algo_class
 
 __all__ = [
     "CLASS_ARGS",

@@ -4,7 +4,7 @@
 vectorization_mode="vector_entry_point")``) steps N robots in one batched call and follows
 Gymnasium's ``NEXT_STEP`` autoreset (the step after an episode ends resets that sub-env). SB3
 expects its own semantics; :class:`NativeVecEnv` presents the native env with them, as SB3's
-``DummyVecEnv`` of ``Monitor``-wrapped single envs (``agents.envs.make_env_fn``) does:
+``DummyVecEnv`` of ``Monitor``-wrapped single envs (``agents.training.envs.make_env_fn``) does:
 
 * a finished sub-env is reset **in the same step**: the returned observation is the next
   episode's first, the last one is ``info["terminal_observation"]``;
@@ -12,7 +12,7 @@ expects its own semantics; :class:`NativeVecEnv` presents the native env with th
 * Monitor-style ``info["episode"] = {"r", "l", "t"}`` when an episode ends, and the Monitor's
   ``get_episode_rewards`` / ``get_episode_lengths`` / ``get_episode_times`` /
   ``get_total_steps`` through ``env_method`` (so ``env_is_wrapped(Monitor)`` is true);
-* rewards as ``float32`` (DummyVecEnv's buffer), the lean infos of ``agents.envs.LeanInfo``
+* rewards as ``float32`` (DummyVecEnv's buffer), the lean infos of ``agents.training.envs.LeanInfo``
   (``position_error``, ``heading_error``, ``numerical_failure``; NaN errors on a numerical
   failure, as the single env reports them);
 * ``seed(s)`` seeds sub-env ``i`` with ``s + i`` at the next ``reset()`` (DummyVecEnv's
@@ -23,7 +23,7 @@ to float rounding on the batched path (the same formulas on ``(N,)`` arrays), ex
 ``randomize=``, where the native env holds one single env per robot (its looped mode) and the
 adapter steps those itself, without the native loop's batched ``measurement`` infos (a short
 PPO run then trains the same network as through DummyVecEnv). It does not render.
-``shaping=(k, γ)`` adds ``agents.envs.DistanceShaping``'s potential-based term batched (before
+``shaping=(k, γ)`` adds ``agents.training.envs.DistanceShaping``'s potential-based term batched (before
 the Monitor's bookkeeping, as in the single-env stack).
 
 SB3's same-step reset of some sub-envs is the native env's ``reset_rows(rows)``;
@@ -39,10 +39,10 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.envs.registration import load_env_creator
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
-from nh_envs.registration import _VECTOR_ENTRY
 from nh_envs.validation import integer, real
 from nh_envs.vector import NonholonomicVectorEnv
 
@@ -75,11 +75,7 @@ class NativeVecEnv(VecEnv):
         import nh_envs  # noqa: F401  (registers the ids)
 
         n = integer("NativeVecEnv.n_envs", n_envs, lo=1)
-        if gym.spec(env_id).vector_entry_point != _VECTOR_ENTRY:
-            raise TypeError(
-                f"NativeVecEnv needs an nh_envs id (vector entry point {_VECTOR_ENTRY}), "
-                f"got {env_id!r}"
-            )
+        _check_native(env_id)
         native = gym.make_vec(
             env_id, num_envs=n, vectorization_mode="vector_entry_point", **env_kwargs
         )
@@ -190,7 +186,7 @@ class NativeVecEnv(VecEnv):
         return obs, rew.astype(np.float32), dones, infos
 
     def _shape(self, rew: np.ndarray, term: np.ndarray, pos: np.ndarray) -> np.ndarray:
-        """``agents.envs.DistanceShaping`` on ``(N,)`` arrays: r + γ Φ(s') − Φ(s) with
+        """``agents.training.envs.DistanceShaping`` on ``(N,)`` arrays: r + γ Φ(s') − Φ(s) with
         Φ = −k ρ, Φ(terminal) = 0, nothing where ρ is not finite (a numerical failure)."""
         assert self.shaping is not None
         k, gamma = self.shaping
@@ -266,6 +262,17 @@ class NativeVecEnv(VecEnv):
         raise NotImplementedError(_NO_RENDER)
 
 
+def _check_native(env_id: str) -> None:
+    """A ``TypeError`` unless ``env_id``'s vector entry point is nh-envs' vector env."""
+    entry = gym.spec(env_id).vector_entry_point
+    made = load_env_creator(entry) if isinstance(entry, str) else entry
+    if not (isinstance(made, type) and issubclass(made, NonholonomicVectorEnv)):
+        raise TypeError(
+            f"NativeVecEnv needs an nh_envs id (its vector entry point is nh-envs' "
+            f"NonholonomicVectorEnv), got {env_id!r} (vector entry point {entry!r})"
+        )
+
+
 _NO_RENDER = (
     "NativeVecEnv does not render (the native vector env has no renderer): render one env "
     "with gym.make(id, render_mode=...) or train with DummyVecEnv (vec_env: dummy)"
@@ -275,7 +282,7 @@ _NO_RENDER = (
 def _lean_infos(
     pos: Iterable[float], head: Iterable[float], failed: Any, timeouts: Any = None
 ) -> list[dict[str, Any]]:
-    """The per-env infos of ``agents.envs.LeanInfo`` from ``(N,)`` arrays (Python scalars),
+    """The per-env infos of ``agents.training.envs.LeanInfo`` from ``(N,)`` arrays (Python scalars),
     with SB3's ``"TimeLimit.truncated"`` if ``timeouts`` (a step's) are given."""
     cols = (
         np.asarray(pos, dtype=float).tolist(),

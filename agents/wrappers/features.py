@@ -15,9 +15,9 @@ integral term does. :class:`TrackingFeatures` computes, from ``info["measurement
   Fierro & Lewis 1997, eq. (19)), divided by the torque limit τ_max.
 
 :class:`FeatureWrapper` appends them to the observation of any ``"task"``-observation env
-(a pure agent). :class:`agents.residual.ResidualWrapper` appends them too, after the baseline's
+(a pure agent). :class:`agents.wrappers.residual.ResidualWrapper` appends them too, after the baseline's
 action. The features are deterministic functions of the measurements and the nominal model,
-so an agent's env is rebuilt exactly from its card (:func:`agents.residual.wrap_agent_env`).
+so an agent's env is rebuilt exactly from its card (:func:`agents.wrappers.residual.wrap_agent_env`).
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ import gymnasium as gym
 import numpy as np
 
 from nh_envs.dynamics.rigid import inverse_dynamics
+from nh_envs.measurement import MEASUREMENT_NAMES, MeasurementLayout
 from nh_envs.validation import positive
 
 __all__ = [
@@ -40,6 +41,16 @@ __all__ = [
     "T_LEAK",
     "I_MAX",
 ]
+
+# the measurement fields the features read, by their group in info["measurement"] (the core's
+# layout applied to the names): the pose, the reference pose, velocities and accelerations
+_NAMES = MeasurementLayout().info(MEASUREMENT_NAMES)
+_READ: tuple[str, ...] = (
+    *_NAMES["pose"],
+    *_NAMES["reference"]["pose"],
+    *_NAMES["reference"]["velocity"],
+    *_NAMES["reference"]["acceleration"],
+)
 
 #: the appended feature names, in order
 FEATURE_NAMES = ("int_e1", "int_e2", "int_e3", "ff_R", "ff_L")
@@ -64,21 +75,7 @@ class TrackingFeatures:
         positive("TrackingFeatures.i_max", i_max)
         base = env.unwrapped
         names = list(base.measurement_names)  # type: ignore[attr-defined]
-        self._idx = [
-            names.index(n)
-            for n in (
-                "x",
-                "y",
-                "theta",
-                "ref_x",
-                "ref_y",
-                "ref_theta",
-                "ref_v",
-                "ref_omega",
-                "ref_dv",
-                "ref_domega",
-            )
-        ]
+        self._idx = [names.index(n) for n in _READ]
         self.env = base
         self.dt = float(base.config.dt)  # type: ignore[attr-defined]
         self.leak = math.exp(-self.dt / float(t_leak))

@@ -1,9 +1,9 @@
 """Loading trained agents: ``agents.load(path_or_name)`` -> :class:`AgentPolicy`.
 
 An agent directory (what ``nh-envs train --out DIR`` writes, and every shipped agent under
-``agents/pretrained/<name>/``) is in the safe format (:mod:`agents.safe_format`)::
+``agents/pretrained/<name>/``) is in the safe format (:mod:`agents.files.safe_format`)::
 
-    card.json              how it was made, and what its policy is (agents.card_schema)
+    card.json              how it was made, and what its policy is (agents.files.card_schema)
     model.safetensors      the policy's weights
     obs_normalization.npz  the observation-normalisation statistics (if the agent normalises)
     learning_curve.png     the learning curve
@@ -11,7 +11,7 @@ An agent directory (what ``nh-envs train --out DIR`` writes, and every shipped a
 Reading it runs no code the files could hold. An agent in the older, pickle-based files
 (SB3's ``model.zip``, ``vecnormalize.pkl``: unpickling them runs any code they hold) is
 refused with an :class:`AgentLoadError` that says so; it loads only with
-``trust_pickle=True``, with a warning (:mod:`agents.legacy`), and ``nh-envs export`` converts
+``trust_pickle=True``, with a warning (:mod:`agents.files.legacy`), and ``nh-envs export`` converts
 it once to the safe format.
 
 :class:`AgentPolicy` has SB3's ``predict`` on batched *task* observations, normalises them with
@@ -49,7 +49,7 @@ __all__ = [
 ]
 
 #: where the shipped agents live
-PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
+PRETRAINED_DIR = Path(__file__).resolve().parents[1] / "pretrained"
 #: files that name their agent directory (``load(".../model.safetensors")``)
 AGENT_FILES = (CARD_FILE, "model.safetensors", "model.zip")
 #: pickle-based files given on their own: refused, naming the risk
@@ -153,12 +153,12 @@ class AgentPolicy:
     def wrap_env(self, env: Any) -> Any:
         """The env the agent acts on, rebuilt from its card: the residual wrapper for a
         residual agent, the feature wrapper for an agent trained with ``features: true``, else
-        ``env`` (:func:`agents.residual.wrap_agent_env`)."""
+        ``env`` (:func:`agents.wrappers.residual.wrap_agent_env`)."""
         config = self.card.get("config")
         features = bool(isinstance(config, dict) and config.get("features"))
         if not self.residual and not features:
             return env
-        from .residual import wrap_agent_env
+        from ..wrappers.residual import wrap_agent_env
 
         return wrap_agent_env(env, self.residual, features)
 

@@ -25,9 +25,9 @@ The grid times the random draws gives the *variants* ``v0, v1, ...`` (:func:`exp
 here (numpy, ``sample_seed``) so that every seed of a variant trains the same values; a *trial*
 is one (variant, seed), named ``v<i>_s<seed>``. :meth:`SweepConfig.trial_config` is a variant's
 training config (the base with its values) and :meth:`SweepConfig.train_args` the
-:class:`~agents.config.TrainArgs` of a trial. Every variant's config is checked as an
-:class:`~agents.config.AgentConfig` when the file is read, before any training; errors name the
-file and the key. Running a sweep is :mod:`agents.sweep`.
+:class:`~agents.training.config.TrainArgs` of a trial. Every variant's config is checked as an
+:class:`~agents.training.config.AgentConfig` when the file is read, before any training; errors name the
+file and the key. Running a sweep is :mod:`agents.training.sweep`.
 """
 
 from __future__ import annotations
@@ -43,10 +43,11 @@ from typing import Any
 
 import numpy as np
 
+from nh_envs.readers import read_mapping
 from nh_envs.validation import choice, integer, known_keys, positive, reals
 
 from .config import CONFIG_DIR, AgentConfig, TrainArgs, jsonable
-from .evaluation import _SUMMARY_KEYS  # the metrics of an evaluation row
+from .evaluation import SUMMARY_KEYS
 
 __all__ = [
     "SweepConfig",
@@ -200,18 +201,6 @@ def _base_file(base: Any, here: Path) -> Path:
     return p
 
 
-def _read_yaml(path: Path, what: str) -> dict[str, Any]:
-    import yaml
-
-    try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{what} {path}: invalid YAML ({exc})") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"{what} {path}: expected a mapping of keys, got {type(data).__name__}")
-    return data
-
-
 def sweep_path(name_or_path: str | Path) -> Path:
     """A sweep file: a path, or the name of one of ``agents/configs/sweeps/``."""
     p = Path(name_or_path)
@@ -229,9 +218,9 @@ def load_sweep(name_or_path: str | Path) -> SweepConfig:
     :class:`AgentConfig` here, before any training."""
     p = sweep_path(name_or_path)
     where = f"sweep {p}"
-    d = known_keys(where, _read_yaml(p, "sweep"), _KEYS)
+    d = known_keys(where, read_mapping(p, "sweep"), _KEYS)
     base_file = _base_file(d.get("base"), p.parent)
-    base = _read_yaml(base_file, "base config")
+    base = read_mapping(base_file, "base config")
     overrides = d.get("overrides") or {}
     if not isinstance(overrides, Mapping):
         raise ValueError(f"{where}.overrides must map config keys to values, got {overrides!r}")
@@ -274,10 +263,10 @@ def load_sweep(name_or_path: str | Path) -> SweepConfig:
         for i in range(len(variants))
     ]
     scenario, _, metric = sweep.metric.partition("/")
-    if scenario not in cfgs[0].eval.scenarios or metric not in _SUMMARY_KEYS:
+    if scenario not in cfgs[0].eval.scenarios or metric not in SUMMARY_KEYS:
         raise ValueError(
             f"{where}.metric must be <scenario>/<metric> with a scenario of the config's eval "
-            f"({sorted(cfgs[0].eval.scenarios)}) and a metric of {list(_SUMMARY_KEYS)}, "
+            f"({sorted(cfgs[0].eval.scenarios)}) and a metric of {list(SUMMARY_KEYS)}, "
             f"got {sweep.metric!r}"
         )
     if cfgs[0].eval.freq == 0 and asha is not None:

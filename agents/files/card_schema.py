@@ -4,8 +4,8 @@
 the type of every descriptive field it writes): a wrong type or value raises
 :class:`AgentLoadError` naming the file and the field, e.g. ``card.json: versions must be a
 dict {package: version string}, got '2.9.2'``. The card of format :data:`CARD_FORMAT` describes
-an agent in the safe format (:mod:`agents.safe_format`: its ``policy`` and ``files`` entries);
-format :data:`LEGACY_CARD_FORMAT` is that of the pickle-based files (:mod:`agents.legacy`).
+an agent in the safe format (:mod:`agents.files.safe_format`: its ``policy`` and ``files`` entries);
+format :data:`LEGACY_CARD_FORMAT` is that of the pickle-based files (:mod:`agents.files.legacy`).
 """
 
 from __future__ import annotations
@@ -26,9 +26,9 @@ from nh_envs.validation import (
     real,
 )
 
-from .algorithms import check_algo
+from ..training.algorithms import check_algo
+from ..wrappers.residual import MAX_SCALE, check_envelope
 from .policy_schema import check_policy_entry, is_json_value
-from .residual import MAX_SCALE, check_envelope
 
 __all__ = [
     "AgentLoadError",
@@ -41,9 +41,9 @@ __all__ = [
     "is_json_value",
 ]
 
-#: the card format this version writes: an agent in the safe format (agents.safe_format)
+#: the card format this version writes: an agent in the safe format (agents.files.safe_format)
 CARD_FORMAT = 2
-#: the card format of the pickle-based agents (model.zip, vecnormalize.pkl; agents.legacy)
+#: the card format of the pickle-based agents (model.zip, vecnormalize.pkl; agents.files.legacy)
 LEGACY_CARD_FORMAT = 1
 #: the card's file name in an agent directory
 CARD_FILE = "card.json"
@@ -187,7 +187,7 @@ _FIELDS: dict[str, Callable[[str, Any], Any]] = {
     "eval_history": _list,
     "train_episodes": _list,
     "created": _text,
-    "policy": _dict,  # its entries: agents.policy_schema.check_policy_entry
+    "policy": _dict,  # its entries: agents.files.policy_schema.check_policy_entry
     "files": _files,
     "exported": _dict,
 }

@@ -1,7 +1,7 @@
 """``nh-envs export``: convert a trusted stable-baselines3 model directory to the safe format.
 
-:func:`export` UNPICKLES its source (:mod:`agents.legacy`: ``model.zip`` [+
-``vecnormalize.pkl``] [+ ``card.json``]), writes the safe format (:mod:`agents.safe_format`) and
+:func:`export` UNPICKLES its source (:mod:`agents.files.legacy`: ``model.zip`` [+
+``vecnormalize.pkl``] [+ ``card.json``]), writes the safe format (:mod:`agents.files.safe_format`) and
 checks that the exported agent acts exactly as the original before it moves the files in.
 """
 
@@ -77,7 +77,7 @@ def export(
 
     It UNPICKLES ``src`` (module docstring): run it only on files you trust. ``out`` gets
     ``card.json`` (SRC's card with the ``policy`` and ``files`` entries, format
-    :data:`agents.card_schema.CARD_FORMAT`), ``model.safetensors``, ``obs_normalization.npz``
+    :data:`agents.files.card_schema.CARD_FORMAT`), ``model.safetensors``, ``obs_normalization.npz``
     (if the agent normalises) and SRC's learning curve; an existing card in ``out`` is
     replaced only with ``overwrite``. Returns ``out``.
     """

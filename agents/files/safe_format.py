@@ -1,6 +1,6 @@
 """The safe agent format: reading an agent directory runs no code the files could hold.
 
-An agent directory of card format :data:`agents.card_schema.CARD_FORMAT` holds::
+An agent directory of card format :data:`agents.files.card_schema.CARD_FORMAT` holds::
 
     card.json              what the policy is (its ``policy`` entry) and how it was made
     model.safetensors      the weights: the SB3 policy's ``state_dict`` as safetensors
@@ -306,7 +306,7 @@ def _load_stats(path: Path, data: bytes, n_obs: tuple[int, ...]) -> tuple[ObsSta
 def load_agent(
     directory: Path, card: Mapping[str, Any], device: str = "cpu"
 ) -> tuple[Any, ObsStats | None, float, float]:
-    """The policy of a checked safe-format card (:func:`agents.card_schema.read_card`) and
+    """The policy of a checked safe-format card (:func:`agents.files.card_schema.read_card`) and
     its observation statistics, ``clip_obs`` and ``epsilon`` (``None, 10, 1e-8`` if the agent
     does not normalise)."""
     files = card["files"]

@@ -6,13 +6,13 @@
 * ``dummy``: SB3's ``DummyVecEnv`` of single envs, each
   ``gym.make(env_id, **env_kwargs) -> [ResidualWrapper | FeatureWrapper] -> [DistanceShaping]
   -> [RewardTerms] -> LeanInfo -> Monitor``;
-* ``native``: :class:`agents.vec_env.NativeVecEnv`, nh-envs' batched vector env with the same
+* ``native``: :class:`agents.wrappers.vec_env.NativeVecEnv`, nh-envs' batched vector env with the same
   SB3 semantics, the lean infos and the Monitor's statistics built in and ``DistanceShaping``
   applied batched (the residual and feature wrappers and the other reward terms run per env:
   such agents train in ``dummy``);
 
 and ``VecNormalize`` over them when the config asks for it. The wrappers are used in training
-only: the evaluation (:mod:`agents.evaluation`) runs the env's own reward and infos.
+only: the evaluation (:mod:`agents.training.evaluation`) runs the env's own reward and infos.
 stable-baselines3 is imported inside the functions.
 """
 
@@ -50,8 +50,9 @@ TRAINING_INFO_KEYS = ("position_error", "heading_error", "numerical_failure")
 
 
 class LeanInfo(gym.Wrapper[Any, Any, Any, Any]):
-    """Keeps only the scalar info keys in training: SB3's ``DummyVecEnv`` deep-copies every
-    step's infos, and the full measurement dict made that ≈ 10 % of a PPO run."""
+    """Keeps only :data:`TRAINING_INFO_KEYS` of the infos in training: SB3's ``DummyVecEnv``
+    deep-copies every step's infos, and the full measurement dict is costly to copy
+    (docs/training-notes.md)."""
 
     def reset(self, **kw: Any) -> Any:
         obs, info = self.env.reset(**kw)
@@ -96,7 +97,7 @@ class RewardTerms(gym.Wrapper[Any, Any, Any, Any]):
       the "stand still and face the reference" plateau); a gradient from any start;
     * ``− correction · |c|²`` with ``c`` the applied residual correction
       (``info["residual_action"]``, in τ_max units): the residual agent pays for every
-      correction, so it corrects only where that buys tracking (agents.residual, choice 4).
+      correction, so it corrects only where that buys tracking (agents.wrappers.residual, choice 4).
     """
 
     def __init__(
@@ -131,14 +132,14 @@ def make_env_fn(
     features: bool = False,
 ) -> Any:
     """A thunk for one training env (a ``Monitor``-wrapped ``gym.make``, residual if asked,
-    with the tracking features if asked: :mod:`agents.features`)."""
+    with the tracking features if asked: :mod:`agents.wrappers.features`)."""
 
     def thunk() -> Any:
         from stable_baselines3.common.monitor import Monitor
 
         import nh_envs  # noqa: F401  (registers the ids)
 
-        from .residual import wrap_agent_env
+        from ..wrappers.residual import wrap_agent_env
 
         env = gym.make(env_id, disable_env_checker=True, **dict(env_kwargs))
         res = None if residual is None else dataclasses.asdict(residual)
@@ -167,7 +168,7 @@ def make_training_venv(
 
     venv: Any
     if cfg.vec_env == "native":
-        from .vec_env import NativeVecEnv
+        from ..wrappers.vec_env import NativeVecEnv
 
         rs = dict(cfg.reward_shaping or {})
         if cfg.residual is not None or cfg.features or set(rs) - {"distance"}:

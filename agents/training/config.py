@@ -5,14 +5,14 @@ hold the keys of :class:`AgentConfig`; :func:`load_config` reads one and :func:`
 lays the command line (:class:`TrainArgs`) over it; :func:`check_out_dir` checks ``--out``
 before a run (:func:`train_outputs`: what the run writes there). Every dataclass is frozen and
 checks its fields with :mod:`nh_envs.validation` (a message names ``Class.field``); unknown
-YAML keys raise ``TypeError`` naming the file and the valid keys. pyyaml is imported when a
-file is read.
+YAML keys raise ``TypeError`` naming the file and the valid keys. A file is read by
+:func:`nh_envs.readers.read_mapping` (pyyaml is imported then).
 
 Seeds: training env ``i`` is seeded ``seed + i``; evaluation episodes use ``eval.seed + k``
 (default :data:`EVAL_SEED` + k), never a training seed.
 
-``vec_env`` picks what the training envs run in (:func:`agents.envs.make_training_venv`):
-``native`` (:class:`agents.vec_env.NativeVecEnv`, nh-envs' batched vector env) or ``dummy``
+``vec_env`` picks what the training envs run in (:func:`agents.training.envs.make_training_venv`):
+``native`` (:class:`agents.wrappers.vec_env.NativeVecEnv`, nh-envs' batched vector env) or ``dummy``
 (SB3's ``DummyVecEnv`` of single envs); left out, :func:`resolve_run` sets
 :func:`default_vec_env` (native for the rigid and flexible plants from
 :data:`NATIVE_MIN_ENVS` envs on, where it is faster: see ``benchmarks/bench_training.py``;
@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from nh_envs.readers import read_mapping
 from nh_envs.validation import (
     InvalidTypeError,
     boolean,
@@ -42,8 +43,8 @@ from nh_envs.validation import (
     real,
 )
 
+from ..wrappers.residual import MAX_SCALE
 from .algorithms import check_algo
-from .residual import MAX_SCALE
 
 __all__ = [
     "NormalizeConfig",
@@ -64,7 +65,7 @@ __all__ = [
     "default_vec_env",
 ]
 
-CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
 EVAL_SEED = 1_000_000  # evaluation episodes are seeded from here: never a training seed
 #: the lowest evaluation seed: training envs are seeded ``seed + i`` from the command line's
 #: ``--seed`` (small numbers), so evaluation seeds stay apart from them
@@ -134,7 +135,7 @@ class ResidualConfig:
 class AgentConfig:
     """One (algorithm, task) configuration: the YAML file's keys."""
 
-    algo: str = "ppo"  # one of agents.algorithms.ALGOS
+    algo: str = "ppo"  # one of agents.training.algorithms.ALGOS
     timesteps: int = 500_000  # env steps of training (all envs together)
     n_envs: int = 8  # in-process training envs
     vec_env: str | None = None  # "native" | "dummy" (VEC_ENVS); None: default_vec_env
@@ -147,10 +148,10 @@ class AgentConfig:
     #: potential-based shaping added to the env's reward in training only (Ng, Harada & Russell
     #: 1999: F = γ Φ(s') − Φ(s) leaves the optimal policy unchanged), Φ = −distance · ρ with ρ
     #: the env's ``position_error`` [m] (``distance`` [1/m]); ``None``: the env's reward as is
-    #: and, also in training only, the terms of :class:`agents.envs.RewardTerms` (keys
-    #: :data:`agents.envs.SHAPING_KEYS`: ``kernel``, ``kernel_sigma`` [m], ``correction``)
+    #: and, also in training only, the terms of :class:`agents.training.envs.RewardTerms` (keys
+    #: :data:`agents.training.envs.SHAPING_KEYS`: ``kernel``, ``kernel_sigma`` [m], ``correction``)
     reward_shaping: dict[str, float] | None = None
-    #: a pure agent observes :data:`agents.features.FEATURE_NAMES` too (a residual agent always)
+    #: a pure agent observes :data:`agents.wrappers.features.FEATURE_NAMES` too (a residual agent always)
     features: bool = False
     notes: str = ""  # free text, recorded in the card
 
@@ -195,7 +196,7 @@ class AgentConfig:
         return jsonable(dataclasses.asdict(self))
 
 
-#: the keys of ``reward_shaping`` (agents.envs.SHAPING_KEYS; not imported: envs imports config)
+#: the keys of ``reward_shaping`` (agents.training.envs.SHAPING_KEYS; not imported: envs imports config)
 _SHAPING = ("distance", "kernel", "kernel_sigma", "correction")
 
 
@@ -207,7 +208,7 @@ def _names(cls: type) -> list[str]:
 class TrainArgs:
     """The arguments of one training run (``nh-envs train``'s options; ``None``: the config's)."""
 
-    algo: str  # one of agents.algorithms.ALGOS
+    algo: str  # one of agents.training.algorithms.ALGOS
     env: str = "nh_envs/Tracking-v0"  # a registered nh_envs id
     env_kwargs: dict[str, Any] = field(default_factory=dict)  # over the config's env_kwargs
     config: str | None = None  # YAML path; None: agents/configs/<algo>_<task>.yaml if present
@@ -264,19 +265,12 @@ def default_config_path(algo: str, task: str) -> Path:
 
 def load_config(path: str | os.PathLike[str] | None, algo: str, task: str) -> AgentConfig:
     """The config at ``path`` (or the shipped default for (algo, task), or the defaults)."""
-    import yaml
-
     p = Path(path) if path is not None else default_config_path(algo, task)
     if path is None and not p.is_file():
         return AgentConfig(algo=algo)
     if not p.is_file():
         raise FileNotFoundError(f"config {p}: no such file (shipped configs: {CONFIG_DIR})")
-    try:
-        data = yaml.safe_load(p.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise ValueError(f"config {p}: invalid YAML ({exc})") from None
-    if not isinstance(data, Mapping):
-        raise ValueError(f"config {p}: expected a mapping of keys, got {type(data).__name__}")
+    data = read_mapping(p, "config")
     cfg = AgentConfig.from_dict(data, where=f"config {p}")
     if cfg.algo != algo:
         raise ValueError(f"config {p} is for algo {cfg.algo!r}, but --algo is {algo!r}")
@@ -322,7 +316,7 @@ def resolve_run(args: TrainArgs) -> tuple[AgentConfig, dict[str, Any], str]:
 def train_outputs(args: TrainArgs, cfg: AgentConfig) -> list[str]:
     """What a run of ``args`` and ``cfg`` writes into ``args.out`` (agents.training's module
     docstring); a trailing ``/`` marks a directory."""
-    from .safe_format import STATS_FILE, WEIGHTS_FILE
+    from ..files.safe_format import STATS_FILE, WEIGHTS_FILE
 
     files = [WEIGHTS_FILE, "card.json", "learning_curve.png"]
     if cfg.normalize.enabled and cfg.normalize.norm_obs:
@@ -342,8 +336,7 @@ def check_out_dir(out: str, outputs: list[str], overwrite: bool = False) -> None
 
 
 #: from this many envs on, the native vector env trains faster than DummyVecEnv (PPO steps per
-#: CPU second, ``benchmarks/bench_training.py --quick --n-envs 8 16 64`` on 2 cores: 0.79
-#: against 0.81 x Pendulum at 8 envs, 0.95 against 0.80 at 16, 1.03 against 0.76 at 64)
+#: CPU second, ``benchmarks/bench_training.py``; the measurement: docs/training-notes.md)
 NATIVE_MIN_ENVS = 16
 
 

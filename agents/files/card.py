@@ -1,7 +1,7 @@
 """What a training run leaves beside the model: ``card.json`` and ``learning_curve.png``.
 
-The card (format :data:`agents.card_schema.CARD_FORMAT`, read back and checked by
-:func:`agents.card_schema.read_card`)
+The card (format :data:`agents.files.card_schema.CARD_FORMAT`, read back and checked by
+:func:`agents.files.card_schema.read_card`)
 records the command line, the seed, the timesteps, the wall and CPU time, the package
 versions, the full config (hyperparameters, env kwargs, the randomization ranges), the final
 evaluation metrics, the baselines' metrics on the same episodes, the evaluation history and the
@@ -24,12 +24,12 @@ from typing import Any
 
 import numpy as np
 
+from ..training.config import AgentConfig, TrainArgs, jsonable
 from .card_schema import CARD_FORMAT
-from .config import AgentConfig, TrainArgs, jsonable
 
 __all__ = ["RunResult", "card_of", "write_card", "plot_learning_curve", "versions"]
 
-#: {scenario: {metric: mean over the episodes}} (agents.evaluation.evaluate_scenarios)
+#: {scenario: {metric: mean over the episodes}} (agents.training.evaluation.evaluate_scenarios)
 Metrics = dict[str, dict[str, float]]
 
 
@@ -75,10 +75,10 @@ def versions() -> dict[str, str]:
 
 def _residual_entry(run: RunResult) -> dict[str, Any] | None:
     """The card's ``residual``: the config's, with the envelope of the training envs (their
-    nominal robot and step: :func:`agents.residual.envelope_of`)."""
+    nominal robot and step: :func:`agents.wrappers.residual.envelope_of`)."""
     if run.cfg.residual is None:
         return None
-    from .residual import envelope_of
+    from ..wrappers.residual import envelope_of
 
     envelope = envelope_of(run.args.env, run.env_kwargs)
     return jsonable({**dataclasses.asdict(run.cfg.residual), "envelope": envelope})
@@ -86,7 +86,7 @@ def _residual_entry(run: RunResult) -> dict[str, Any] | None:
 
 def card_of(run: RunResult, saved: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The card of a run (a JSON object; the load average at the end and ``created`` are now);
-    ``saved``: the entries of the saved agent files (:func:`agents.safe_format.save_agent`:
+    ``saved``: the entries of the saved agent files (:func:`agents.files.safe_format.save_agent`:
     ``policy`` and ``files``)."""
     import torch
 

@@ -14,35 +14,30 @@ distance from the measured pose to the reference in ``z_k``), ρ_g = :data:`GATE
 
 **Observation** (residual policy learning, Silver et al. 2018; Johannink et al. 2019): the
 env's ``"task"`` observation, then the baseline's action ``π_b(z_k)`` (2 entries: the agent
-sees the action it corrects), then :data:`agents.features.FEATURE_NAMES` (the leaky integral of
-the tracking error and the nominal feed-forward torque: what a classical controller uses to
-cancel a constant model error).
+sees the action it corrects), then :data:`agents.wrappers.features.FEATURE_NAMES` (the leaky
+integral of the tracking error and the nominal feed-forward torque: what a classical controller
+uses to cancel a constant model error).
 
-**Staying out of the way where the baseline is exact.** Four choices, together:
+**Staying out of the way where the baseline is exact.** Six choices, together (why each one,
+and what training showed without it: docs/training-notes.md, "Residual agents"):
 
-1. the error gate ``g``: where the baseline tracks to well under ρ_g = 2 mm (backstepping
-   on the nominal rows: ≈ 0.01 mm) the correction is scaled down in proportion, whatever the
-   policy outputs; where the baseline leaves an error (a payload, slip, friction) the gate
-   opens. A first design without the gate (dead zone, zero start, penalty only) drifted
-   after 150k steps to 1.3 mm on the nominal lemniscate (backstepping 0.007 mm);
-2. the correction is small: ``scale`` 0.1 τ_max in the shipped configs (the baseline's torques
-   on the nominal references are ≈ 0.01-0.08 τ_max; 0.3 was ten times what a +50 % payload
-   needs and let exploration noise dominate);
+1. the error gate ``g``: where the baseline tracks to well under ρ_g the correction is scaled
+   down in proportion to the measured error, whatever the policy outputs; where the baseline
+   leaves an error (a payload, slip, friction) the gate opens;
+2. the correction is small: ``scale`` is a fraction of τ_max (0.1 in the shipped configs, at
+   most :data:`MAX_SCALE`);
 3. the policy mean's output layer starts at zero (:func:`zero_action_mean`, applied by the
    trainer to every residual run), so the untrained agent *is* the baseline, bit for bit;
-4. the dead zone ``D``: a policy mean below δ in magnitude (where learning found nothing to
-   correct, the nominal rows) applies exactly no correction, so a small drift of the mean
-   cannot degrade the baseline;
+4. the dead zone ``D``: a policy mean below δ in magnitude applies exactly no correction, so
+   a small drift of the mean cannot move the baseline;
 5. a training-only penalty ``−k_c |scale · D(a)|²`` on the applied correction
-   (``reward_shaping: {correction: k_c}``, :class:`agents.envs.RewardTerms`);
+   (``reward_shaping: {correction: k_c}``, :class:`agents.training.envs.RewardTerms`);
 6. the *envelope*: a correction is learned for one robot and one control step. The card of a
    residual agent records the nominal robot and ``dt`` of its training envs
    (:func:`trained_envelope`); on an env whose nominal robot or step differs (the papers'
    robots: Fierro & Lewis (1997), Dong & Xu (2001), Lang (2013)) the wrapper applies no
    correction at all and the agent *is* its baseline (``info["residual_active"]`` is False).
-   Before it, the correction learned on the default robot pushed backstepping from 0.001 mm
-   to 7.4 mm on Fierro & Lewis's vertical line and from 0.000 to 30 mm on Dong & Xu's circle
-   (``make bench``). A card without an envelope (older agents) corrects everywhere.
+   A card without an envelope (older agents) corrects everywhere.
 
 With ``a ≡ 0`` the wrapper reproduces the baseline exactly (tested).
 ``info["baseline_action"]`` holds ``π_b(z_k)``; ``info["residual_action"]`` the correction

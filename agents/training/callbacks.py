@@ -1,7 +1,7 @@
 """The callbacks of a training run: the periodic evaluation and SB3's checkpoints.
 
 :class:`PeriodicEval` evaluates the current policy every ``eval.freq`` env steps on held-out
-seeds (:func:`agents.evaluation.evaluate_scenarios`), appends the result to the run's
+seeds (:func:`agents.training.evaluation.evaluate_scenarios`), appends the result to the run's
 evaluation history (the card's ``eval_history``), logs three metrics per scenario and calls
 ``on_eval(timesteps, metrics)`` if given (``nh-envs sweep`` reports them to Ray Tune).
 :func:`make_callbacks` returns it and, if ``checkpoint_freq`` is set, SB3's
@@ -70,6 +70,7 @@ def make_callbacks(
     env_id: str,
     env_kwargs: Mapping[str, Any],
     task: str,
+    *,
     checkpoint_dir: Path,
     history: list[dict[str, Any]],
     on_eval: Callable[[int, dict[str, dict[str, float]]], Any] | None = None,

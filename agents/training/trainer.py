@@ -1,23 +1,23 @@
 """Training SB3 agents on nh-envs: ``train(TrainArgs(...))`` (and ``nh-envs train``).
 
 One run trains one of stable-baselines3's PPO, SAC or TD3 **as it is**
-(:mod:`agents.algorithms`) on ``n_envs`` in-process envs (:mod:`agents.envs`: nh-envs'
-native vector env through :class:`agents.vec_env.NativeVecEnv`, or a ``DummyVecEnv`` of
+(:mod:`agents.training.algorithms`) on ``n_envs`` in-process envs (:mod:`agents.training.envs`: nh-envs'
+native vector env through :class:`agents.wrappers.vec_env.NativeVecEnv`, or a ``DummyVecEnv`` of
 ``gym.make(env_id, **env_kwargs)``, each in a ``Monitor``, as the config's ``vec_env`` says,
 with ``VecNormalize`` when the config asks for it), with SB3's progress bar, a periodic
 evaluation through :func:`nh_envs.evaluation.evaluate` on held-out seeds and checkpoints
-(:mod:`agents.callbacks`), optional TensorBoard (``--tensorboard [DIR]``), and writes to
+(:mod:`agents.training.callbacks`), optional TensorBoard (``--tensorboard [DIR]``), and writes to
 ``--out``::
 
     card.json  model.safetensors  [obs_normalization.npz]  learning_curve.png
     [checkpoints/]  [tb/]
 
-the final agent in the safe format (:mod:`agents.safe_format`: reading it runs no code); the
+the final agent in the safe format (:mod:`agents.files.safe_format`: reading it runs no code); the
 checkpoints are SB3's own pickle-based ``model_<steps>_steps.zip`` (+ VecNormalize), kept for
 resuming a run.
 
-The arguments and the YAML configs are :mod:`agents.config`; the card and the plot
-:mod:`agents.card`. The same seed and config give the same model (tested on a short run).
+The arguments and the YAML configs are :mod:`agents.training.config`; the card and the plot
+:mod:`agents.files.card`. The same seed and config give the same model (tested on a short run).
 """
 
 from __future__ import annotations
@@ -29,12 +29,12 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from ..files.card import RunResult, plot_learning_curve, write_card
+from ..wrappers.residual import zero_action_mean
 from .algorithms import build_model
-from .card import RunResult, plot_learning_curve, write_card
 from .config import AgentConfig, TrainArgs, resolve_run
 from .envs import make_training_venv, monitor_rows, training_randomize
 from .evaluation import evaluate_scenarios, snapshot_policy
-from .residual import zero_action_mean
 
 __all__ = ["train", "TrainArgs"]
 
@@ -45,7 +45,7 @@ def train(
     """Run one training (module docstring); returns the output directory.
 
     ``on_eval(timesteps, metrics)`` is called after each periodic evaluation with its
-    ``{scenario: {metric: mean}}`` (:mod:`agents.sweep` reports them to Ray Tune)."""
+    ``{scenario: {metric: mean}}`` (:mod:`agents.training.sweep` reports them to Ray Tune)."""
     import torch
     from stable_baselines3.common.utils import set_random_seed
 
@@ -66,7 +66,16 @@ def train(
         zero_action_mean(model)
     history: list[dict[str, Any]] = []
     ckdir = Path(args.checkpoint_dir) if args.checkpoint_dir else out / "checkpoints"
-    callbacks = make_callbacks(venv, cfg, args.env, env_kwargs, task, ckdir, history, on_eval)
+    callbacks = make_callbacks(
+        venv,
+        cfg,
+        args.env,
+        env_kwargs,
+        task,
+        checkpoint_dir=ckdir,
+        history=history,
+        on_eval=on_eval,
+    )
 
     load_start = os.getloadavg()[0]
     t0, c0 = time.perf_counter(), time.process_time()
@@ -120,7 +129,7 @@ def _tensorboard_dir(args: TrainArgs, out: Path) -> str | None:
 def _save(model: Any, venv: Any, cfg: AgentConfig, out: Path) -> dict[str, Any]:
     """The trained agent in the safe format: ``model.safetensors`` and, if the run normalises
     observations, ``obs_normalization.npz``; returns the card's entries for them."""
-    from .safe_format import save_agent
+    from ..files.safe_format import save_agent
 
     if cfg.normalize.enabled and cfg.normalize.norm_obs:
         return save_agent(

@@ -1,9 +1,9 @@
 """Evaluating an agent while and after it trains: held-out seeds, named scenarios, baselines.
 
 :func:`snapshot_policy` freezes the current network and normalisation statistics into an
-:class:`agents.load.AgentPolicy` (what ``agents.load`` returns for the saved run);
+:class:`agents.files.load.AgentPolicy` (what ``agents.load`` returns for the saved run);
 :func:`evaluate_scenarios` runs a policy through :func:`nh_envs.evaluation.evaluate` on each
-scenario of :class:`agents.config.EvalConfig` (episode k seeded ``eval.seed + k``, never a
+scenario of :class:`agents.training.config.EvalConfig` (episode k seeded ``eval.seed + k``, never a
 training seed) and averages the episodes' metrics.
 """
 
@@ -17,10 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from ..files.load import AgentPolicy, clone_policy
 from .config import AgentConfig, EvalConfig
-from .load import AgentPolicy, clone_policy
 
-__all__ = ["snapshot_policy", "evaluate_scenarios"]
+__all__ = ["snapshot_policy", "evaluate_scenarios", "SUMMARY_KEYS"]
 
 
 def snapshot_policy(model: Any, venv: Any, cfg: AgentConfig, task: str, name: str) -> AgentPolicy:
@@ -51,7 +51,7 @@ def _merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
 
 
 #: the metrics averaged per scenario (the card's ``final_eval``, ``eval_history``)
-_SUMMARY_KEYS = (
+SUMMARY_KEYS = (
     "rmse_pos_ss",
     "rmse_pos",
     "max_pos",
@@ -92,7 +92,7 @@ def evaluate_scenarios(
             scenario=name,
         )
         rows = res.metrics()
-        row = {k: float(np.mean([r[k] for r in rows])) if rows else math.nan for k in _SUMMARY_KEYS}
+        row = {k: float(np.mean([r[k] for r in rows])) if rows else math.nan for k in SUMMARY_KEYS}
         row["episodes"] = float(len(rows))
         out[name] = row
     return out

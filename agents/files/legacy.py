@@ -7,9 +7,9 @@ when asked with ``trust_pickle=True`` (``nh-envs eval/play --trust-pickle``), wi
 :class:`UnsafeAgentWarning`:
 
 * :func:`load_legacy` reads an agent directory of card format
-  :data:`agents.card_schema.LEGACY_CARD_FORMAT` (what ``nh-envs train`` wrote before the safe
+  :data:`agents.files.card_schema.LEGACY_CARD_FORMAT` (what ``nh-envs train`` wrote before the safe
   format);
-* :func:`agents.export.export` (built on it) converts a trusted SB3 model directory to the
+* :func:`agents.files.export.export` (built on it) converts a trusted SB3 model directory to the
   safe format (``nh-envs export SRC --out DIR``).
 """
 
@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from .algorithms import ALGOS, algo_class
+from ..training.algorithms import ALGOS, algo_class
 from .card_schema import (
     AgentLoadError,
     norm_obs,
