@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import json
 import os
 import shlex
 import sys
@@ -13,7 +12,7 @@ from typing import Any
 
 from .arguments import add_n_jobs, add_overwrite
 from .common import CLIError, load_policies, progress_bar
-from .errors import EXIT_FAILURE, one_line
+from .errors import EXIT_FAILURE
 from .outdir import check_out_dir
 
 HELP = "run a suite and write the leaderboard"
@@ -81,16 +80,13 @@ def select_policies(text: str) -> tuple[list[Any], list[str]]:
 
 def load_suite(suite: str) -> list[Any]:
     """``--suite``: a name or a file; a file that does not parse names the file."""
+    from ...readers import DataFileError
     from ..suites import get_suite
 
     try:
         return get_suite(suite)
-    except json.JSONDecodeError as exc:
-        raise CLIError(f"--suite {suite}: invalid JSON ({exc})") from None
-    except Exception as exc:
-        if type(exc).__module__.split(".")[0] != "yaml":  # yaml.YAMLError (pyyaml is optional)
-            raise
-        raise CLIError(f"--suite {suite}: invalid YAML ({one_line(str(exc))})") from None
+    except DataFileError as exc:
+        raise CLIError(f"--suite: {exc}") from None
 
 
 def check_plots(plots: bool) -> None:
