@@ -1,5 +1,5 @@
-"""Evaluate agents and baselines on the tracking rows of the default suite (plus the
-``actuation`` rows the issue proposes), per scenario: ``rmse_pos_ss`` [mm] and ``torque_rate``.
+"""Evaluate agents and baselines on the tracking rows of the default suite (its ``paper`` rows
+and the ``nh_envs/Tracking`` ones), per scenario: ``rmse_pos_ss`` [mm] and ``torque_rate``.
 
     python benchmarks/eval_agents.py POLICY [POLICY ...] [--seeds N] [--groups g1,g2] [--json OUT]
 
@@ -18,51 +18,11 @@ from typing import Any
 import numpy as np
 
 
-def actuation_rows() -> list[Any]:
-    """The ``actuation`` group the issue proposes (not yet in nh_envs.suites)."""
-    from nh_envs.suites import Scenario
-
-    from nh_envs.params import RobotParams  # noqa: F401
-
-    lem = {"reference": "lemniscate", "scale": 1.5, "period": 30.0, "duration": 20.0}
-    fast = {"reference": "lemniscate", "scale": 1.5, "period": 15.0, "duration": 20.0}
-    return [
-        Scenario(
-            "delay_lemniscate",
-            "nh_envs/Tracking-v0",
-            {**lem, "action_delay": True},
-            group="actuation",
-            description="one-step actuator delay",
-        ),
-        Scenario(
-            "payload2_lemniscate",
-            "nh_envs/Tracking-v0",
-            {**lem, "mismatch": {"mass": 2.0, "inertia": 2.0}},
-            group="actuation",
-            description="payload x 2",
-        ),
-        Scenario(
-            "lowgrip_eps1e-2",
-            "nh_envs/Tracking-v0",
-            {**fast, "plant": "flexible", "epsilon": 1e-2, "grip": 0.3},
-            group="actuation",
-            description="grip 0.3 at eps 1e-2",
-        ),
-        Scenario(
-            "noise10_lemniscate",
-            "nh_envs/Tracking-v0",
-            {**lem, "noise": {"pose": 0.05, "wheel_speeds": 0.5}},
-            group="actuation",
-            description="pose noise x 10",
-        ),
-    ]
-
-
 def rows(groups: set[str] | None) -> list[Any]:
-    from nh_envs.suites import get_suite
+    from nh_envs.bench.suites import get_suite
 
     out = []
-    for sc in list(get_suite("default")) + actuation_rows():
+    for sc in get_suite("default"):
         if not sc.env_id.startswith("nh_envs/Tracking") and sc.group not in ("paper",):
             continue
         if groups and sc.group not in groups:
