@@ -45,21 +45,6 @@ MOVED: dict[str, str] = {
 }
 
 
-def _importer_stacklevel() -> int:
-    """The ``stacklevel`` of the first frame outside the import system and this module: the
-    ``import`` statement that used the old path (so the default warning filters, which show a
-    ``DeprecationWarning`` raised in ``__main__``, see it)."""
-    frame = sys._getframe(2)  # the caller of warnings.warn's caller
-    level = 2
-    while frame is not None and (
-        frame.f_code.co_filename.startswith("<frozen importlib")
-        or frame.f_code.co_filename == __file__
-    ):
-        frame = frame.f_back  # type: ignore[assignment]
-        level += 1
-    return level
-
-
 class MovedModuleFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
     """Finds the old paths of :data:`MOVED` and loads each as its new module, with a warning."""
 
@@ -78,7 +63,7 @@ class MovedModuleFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
         warnings.warn(
             f"{spec.name} moved to {new}; the old path goes in the next release",
             DeprecationWarning,
-            stacklevel=_importer_stacklevel(),
+            stacklevel=2,  # warnings skips the import system's frames: the import statement
         )
         module = importlib.import_module(new)
         self._specs[spec.name] = module.__spec__  # the import system stamps the alias spec on it
@@ -86,7 +71,9 @@ class MovedModuleFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
 
     def exec_module(self, module: ModuleType) -> None:
         """Nothing to run (the module ran at its new path); give it back its own spec."""
-        module.__spec__ = self._specs.pop(module.__spec__.name, module.__spec__)
+        alias = module.__spec__
+        if alias is not None:
+            module.__spec__ = self._specs.pop(alias.name, alias)
 
 
 class _Package(ModuleType):

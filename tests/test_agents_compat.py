@@ -77,3 +77,10 @@ def test_importing_agents_stays_light_and_new_paths_do_not_warn():
     root = str(Path(agents.__file__).resolve().parents[1])  # this checkout, not an install
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
     subprocess.run([sys.executable, "-c", code], check=True, env=env)
+
+
+def test_the_warning_points_at_the_import_statement():
+    sys.modules.pop("agents.sweep_config", None)
+    with pytest.warns(DeprecationWarning, match="agents.sweep_config moved") as record:
+        import agents.sweep_config  # noqa: F401
+    assert record[0].filename == __file__
