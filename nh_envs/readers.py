@@ -3,9 +3,9 @@
 :func:`read_data` parses one file (YAML with ``yaml.safe_load``, so a file builds no object
 of its own; JSON with :mod:`json`); :func:`read_mapping` also requires a mapping at the top
 level. Every failure raises one error that names the file: ``FileNotFoundError`` for a missing
-file, :class:`DataFileError` (a ``ValueError``) for another suffix, bad syntax (``invalid YAML (...)`` / ``invalid JSON
-(...)``) or, from :func:`read_mapping`, a top level that is not a mapping. An empty YAML file
-reads as ``{}``. PyYAML is imported when a YAML file is read; without it the ``ImportError``
+file; :class:`DataFileError` (a ``ValueError``) for another suffix, bad syntax (``invalid
+YAML (...)``, ``invalid JSON (...)``) or, from :func:`read_mapping`, a top level that is not a
+mapping. An empty YAML file reads as ``{}``. PyYAML is imported when a YAML file is read; without it the ``ImportError``
 names the ``rl`` extra. This module imports the standard library only.
 """
 
@@ -47,7 +47,8 @@ def read_data(path: str | os.PathLike[str], what: str = "file") -> Any:
         import yaml
     except ImportError as exc:
         raise ImportError(
-            f"{what} {p}: YAML files need PyYAML: pip install 'nh-envs[rl]' (or pip install pyyaml)",
+            f"{what} {p}: YAML files need PyYAML: "
+            "pip install 'nh-envs[rl]' (or pip install pyyaml)",
             name="yaml",
         ) from exc
     try:

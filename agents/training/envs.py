@@ -97,7 +97,8 @@ class RewardTerms(gym.Wrapper[Any, Any, Any, Any]):
       the "stand still and face the reference" plateau); a gradient from any start;
     * ``− correction · |c|²`` with ``c`` the applied residual correction
       (``info["residual_action"]``, in τ_max units): the residual agent pays for every
-      correction, so it corrects only where that buys tracking (agents.wrappers.residual, choice 4).
+      correction, so it corrects only where that buys tracking
+      (:mod:`agents.wrappers.residual`, choice 5).
     """
 
     def __init__(
