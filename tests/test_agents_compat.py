@@ -24,18 +24,8 @@ def test_agents_top_holds_at_most_eight_modules():
 
 
 def test_public_api_unchanged():
-    assert sorted(agents.__all__) == sorted(
-        [
-            "load",
-            "shipped",
-            "train",
-            "TrainArgs",
-            "ResidualWrapper",
-            "NativeVecEnv",
-            "AgentPolicy",
-            "AgentLoadError",
-        ]
-    )
+    public = "load shipped train TrainArgs ResidualWrapper NativeVecEnv AgentPolicy AgentLoadError"
+    assert sorted(agents.__all__) == sorted(public.split())  # the API before the split
     assert callable(agents.load) and callable(agents.shipped) and callable(agents.train)
     assert agents.ResidualWrapper.__module__ == "agents.wrappers.residual"
     assert agents.TrainArgs.__module__ == "agents.training.config"
