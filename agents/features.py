@@ -1,6 +1,6 @@
 """Observation features for learned tracking agents: what a classical controller uses.
 
-The env's ``"task"`` observation (unchanged, ``nh_envs.tasks``) holds the tracking errors, the
+The env's ``"task"`` observation (unchanged, ``nh_envs.sim.tasks``) holds the tracking errors, the
 velocities and the reference's velocities and accelerations, but no memory: a policy on it
 cannot cancel a constant model error (a payload, a wheel radius, a friction torque) the way an
 integral term does. :class:`TrackingFeatures` computes, from ``info["measurement_vector"]``

@@ -75,7 +75,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from nh_envs.tasks import wrap_angle
+from nh_envs.sim.tasks import wrap_angle
 from nh_envs.validation import boolean, choice, pair, real_fields
 
 from .base import Baseline, register_baseline

@@ -7,7 +7,7 @@ Source
     ``Ω = (4, 2) rad/s``). Restated in ``docs/controllers.md`` §1 and §5.
 
 Glossary
-    ``X̂ = [x̂, ŷ, θ̂, r̂, b̂]``  EKF state (:mod:`nh_envs.estimation`); ``r̂, b̂`` wheel radius and
+    ``X̂ = [x̂, ŷ, θ̂, r̂, b̂]``  EKF state (:mod:`baselines.estimation`); ``r̂, b̂`` wheel radius and
                              half track [m] as currently estimated
     ``e, ν_c``               Kanayama error and velocity command (Fierro & Lewis (1997),
                              eqs. (19), (21); :mod:`baselines.kanayama`)
@@ -41,23 +41,23 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from nh_envs.estimation import EKFNoise, ekf_initial, ekf_predict, ekf_update
 from nh_envs.validation import nonneg, pair, positive, real_fields, triple
 
 from .base import Baseline, register_baseline
+from .estimation import EKFNoise, ekf_initial, ekf_predict, ekf_update
 from .measurement import read_measurement
 from .wheel_pi import WheelPIGains, pi_gains, pi_step, wheel_pi_law
 
 __all__ = ["EkfKanayamaGains", "EstimatedGeometry", "ekf_kanayama_step", "EkfKanayama"]
 
-#: the fields :class:`~nh_envs.estimation.EKFNoise` validates
+#: the fields :class:`~baselines.estimation.EKFNoise` validates
 _NOISE_FIELDS = ("sigma_pose", "sigma_wheel", "q_xy", "q_theta", "prior_rel")
 
 
 @dataclass(frozen=True, slots=True)
 class EkfKanayamaGains(WheelPIGains):
     """Kanayama + wheel PI gains (those of ``kinematic_pi``), the EKF noise levels (as
-    :class:`nh_envs.estimation.EKFNoise`) and the optional excitation phase."""
+    :class:`baselines.estimation.EKFNoise`) and the optional excitation phase."""
 
     sigma_pose: tuple[float, float, float] = (0.01, 0.01, 0.01)  # R of the EKF [m, m, rad]
     sigma_wheel: float = 0.05  # σ_Ω of the EKF [rad/s]
@@ -85,7 +85,7 @@ class EkfKanayamaGains(WheelPIGains):
         self.noise()
 
     def noise(self) -> EKFNoise:
-        """The filter's :class:`~nh_envs.estimation.EKFNoise` (q_r = q_b = 0: constant r, b)."""
+        """The filter's :class:`~baselines.estimation.EKFNoise` (q_r = q_b = 0: constant r, b)."""
         return EKFNoise(
             sigma_pose=self.sigma_pose,
             sigma_wheel=self.sigma_wheel,

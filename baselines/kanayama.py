@@ -11,7 +11,7 @@ Glossary
     ``ν = (v, ω)``          measured body velocities [m/s, rad/s]
     ``q_r, ν_r``            reference pose and velocities ``(v_r, ω_r)``; ``v̇_r, ω̇_r`` their rates
     ``e = (e1, e2, e3)``    robot-frame tracking error (Fierro & Lewis (1997), eq. (19)), from
-                            :func:`nh_envs.tasks.tracking_errors`
+                            :func:`nh_envs.sim.tasks.tracking_errors`
     ``ν_c = (v_c, ω_c)``    velocity command (eq. (21)); ``ν̇_c`` its time derivative (eq. (22))
     ``k1, k2, k3``          kinematic gains [1/s, 1/m², 1/m]
     ``M̄, C(ν), F(ν), B̄``    reduced dynamics of ``docs/models.md``, "Rigid model" (computed by
@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from nh_envs.dynamics.rigid import inverse_dynamics
-from nh_envs.tasks import tracking_errors
+from nh_envs.sim.tasks import tracking_errors
 from nh_envs.validation import real_fields
 
 from .base import Baseline, register_baseline
@@ -115,7 +115,7 @@ def velocity_command_rate(
 
 def kinematic_errors(z: Measured) -> tuple[Any, Any, Any]:
     """``(e1, e2, e3)`` of the measurement (Fierro & Lewis (1997), eq. (19), via
-    :func:`nh_envs.tasks.tracking_errors`)."""
+    :func:`nh_envs.sim.tasks.tracking_errors`)."""
     return tracking_errors(z.x, z.y, z.theta, z.xr, z.yr, z.thr, lib(z.x))
 
 

@@ -49,7 +49,7 @@ from typing import Any
 
 import numpy as np
 
-from nh_envs.tasks import to_body_frame, tracking_errors, wrap_angle
+from nh_envs.sim.tasks import to_body_frame, tracking_errors, wrap_angle
 from nh_envs.validation import choice
 
 from .backstepping import backstepping_law, command_and_rate

@@ -4,10 +4,19 @@
 gymnasium only: never torch, stable-baselines3 or pymunk.
 """
 
+from types import ModuleType
+
+from . import _compat
 from .params import PRESETS, RobotParams, get_robot
 from .registration import ENV_IDS, register_all
 
 register_all()
+_compat.install()  # the old import paths (nh_envs.config ...) for one release
+
+
+def __getattr__(name: str) -> ModuleType:
+    return _compat.moved_attribute(name)
+
 
 __version__ = "0.1.0"
 

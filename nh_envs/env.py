@@ -1,8 +1,8 @@
 """``NonholonomicEnv``: one Gymnasium env for every task and plant of nh-envs.
 
-The configuration is parsed by :mod:`nh_envs.config`, each reset draws an episode
-(:mod:`nh_envs.episode`), and each step runs the plant's scalar fast path and then the step
-core (:mod:`nh_envs.step`) that the vector env (:mod:`nh_envs.vector`) shares.
+The configuration is parsed by :mod:`nh_envs.sim.config`, each reset draws an episode
+(:mod:`nh_envs.sim.episode`), and each step runs the plant's scalar fast path and then the step
+core (:mod:`nh_envs.sim.step`) that the vector env (:mod:`nh_envs.vector`) shares.
 """
 
 from __future__ import annotations
@@ -15,17 +15,17 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .config import EnvConfig, build_config
 from .dynamics import make_plant
 from .dynamics.bounds import state_bounds
 from .dynamics.plant import Plant
 from .dynamics.rigid import saturate_scalar
-from .episode import Episode, new_episode
-from .measurement import MEASUREMENT_NAMES, MeasurementLayout
 from .params import RobotParams
 from .references import Path, Reference, TargetPose, check_feasible
-from .step import MATH_ERRORS, Snapshot, observe, representable, transition
-from .tasks import Task, TrackingTask
+from .sim.config import EnvConfig, build_config
+from .sim.episode import Episode, new_episode
+from .sim.measurement import MEASUREMENT_NAMES, MeasurementLayout
+from .sim.step import MATH_ERRORS, Snapshot, observe, representable, transition
+from .sim.tasks import Task, TrackingTask
 from .validation import boolean, choice, real_array
 
 __all__ = ["NonholonomicEnv", "EnvConfig", "MEASUREMENT_NAMES"]
@@ -40,7 +40,7 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
 
     **Tasks** (chosen by the registered id): ``tracking`` of a time-indexed reference,
     ``path_following`` of a geometric path at a speed profile, and ``parking`` at a target pose
-    (:mod:`nh_envs.tasks` documents the errors and the reward).
+    (:mod:`nh_envs.sim.tasks` documents the errors and the reward).
 
     **Action**: ``Box(-1, 1, (2,))``, the fraction of each wheel's *nominal* torque limit
     ``(τR, τL)/τ_max`` (the plant saturates at the true limit, ``mismatch={"torque_limit": f}``):
@@ -73,7 +73,7 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
     :mod:`nh_envs.dynamics.bounds`: ``|x|, |y| ≤ 1e6 m``, speeds within 1e3 × the robot's top
     speed), or the observation would not be finite in float32. Then
     ``info["numerical_failure"]`` is True, the reward 0 and the observation the last valid one:
-    an observation is never NaN or inf (:mod:`nh_envs.step`; the vector env flags row by row
+    an observation is never NaN or inf (:mod:`nh_envs.sim.step`; the vector env flags row by row
     with the same rule). ``reset`` refuses a start outside those bounds, naming the option.
 
     The nominal robot (``robot=``) is what controllers believe; ``friction``, ``mismatch``
@@ -159,10 +159,10 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
             if collision_terminates is None
             else boolean("collision_terminates", collision_terminates)
         )
-        self.randomizer: Any = None  # a nh_envs.randomization.Randomizer when randomize= is set
+        self.randomizer: Any = None  # a nh_envs.sim.randomization.Randomizer when randomize= is set
         self.randomize: dict[str, Any] | None = None
         if randomize is not None:
-            from .randomization import Randomizer
+            from .sim.randomization import Randomizer
 
             self.randomizer = Randomizer.from_kwarg(randomize, self.config)
             #: the JSON form of ``randomize=`` (cards record it)

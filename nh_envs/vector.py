@@ -8,15 +8,15 @@ episode with reward 0. ``reset(seed=s)`` seeds sub-env ``i`` with ``s + i``, as
 
 The batched path runs the plant's batched ``step`` and the task's component functions with
 ``numpy`` on ``(N,)`` arrays: the formulas are those of the single env (:mod:`nh_envs.env`,
-:mod:`nh_envs.tasks`). With ``randomize=`` (a new robot and reference per episode and per
+:mod:`nh_envs.sim.tasks`). With ``randomize=`` (a new robot and reference per episode and per
 sub-env) the sub-envs no longer share one model, and the vector env steps N single envs in a
 loop instead (same results, slower). At a small N numpy's per-call overhead is most of a step:
 the tracking reference is looked up in a table of its samples at the step times
-(:mod:`nh_envs.reference_table`), the rigid plant integrates the stacked state, and
+(:mod:`nh_envs.references.table`), the rigid plant integrates the stacked state, and
 :attr:`~NonholonomicVectorEnv.measurement_info` ``= False`` drops the measurement infos; the
 numbers are those of the formulas, bit for bit (tests/test_vector_speedpath.py).
 
-Numerical failures follow the single env's rule row by row (:mod:`nh_envs.step`): a row whose
+Numerical failures follow the single env's rule row by row (:mod:`nh_envs.sim.step`): a row whose
 new state is not valid (:meth:`Plant.is_valid <nh_envs.dynamics.plant.Plant.is_valid>`) or
 whose observation would overflow float32 is terminated with ``info["numerical_failure"]``,
 reward 0, NaN errors and its last valid observation; the other rows step on.
@@ -36,10 +36,10 @@ from gymnasium.vector.utils import batch_space
 from .dynamics.bounds import state_bounds
 from .dynamics.rigid import saturate
 from .env import NonholonomicEnv
-from .episode import Episode, new_episode
-from .reference_table import TabulatedReference, tabulable
-from .step import MATH_ERRORS, Snapshot, observe, representable_rows, transition
-from .tasks import Task, TrackingTask
+from .references.table import TabulatedReference, tabulable
+from .sim.episode import Episode, new_episode
+from .sim.step import MATH_ERRORS, Snapshot, observe, representable_rows, transition
+from .sim.tasks import Task, TrackingTask
 from .validation import integer, real_array
 
 __all__ = ["NonholonomicVectorEnv"]
@@ -108,7 +108,7 @@ class NonholonomicVectorEnv(VectorEnv):
         #: ``agents.NativeVecEnv`` does, may turn them off: the same numbers, less work)
         self.measurement_info = True
         # the task the batched step evaluates: a tracking task's reference tabulated at the
-        # step times (nh_envs.reference_table), the same numbers with fewer numpy calls
+        # step times (nh_envs.references.table), the same numbers with fewer numpy calls
         self._step_task: Task = self.task
         self._ref_table: TabulatedReference | None = None
         task_ = self.task
@@ -380,7 +380,7 @@ class NonholonomicVectorEnv(VectorEnv):
 
         Called under ``np.errstate(all="ignore")``: NaN and inf of a diverging row are
         flagged, not warned about. If the batched step
-        raises :data:`~nh_envs.step.MATH_ERRORS` (a plant that runs Python floats per row),
+        raises :data:`~nh_envs.sim.step.MATH_ERRORS` (a plant that runs Python floats per row),
         the rows are stepped one by one and a row that raises is invalid, as in the single env.
         """
         cfg, robot = self.config, self._template.true_robot

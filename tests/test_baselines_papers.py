@@ -26,12 +26,12 @@ from baselines.dong_xu import (
     input_matrix_inverse,
     regressor,
 )
+from baselines.estimation import EKFNoise, OdometryEKF, ekf_motion
 from baselines.slip_frenet import lookahead_coordinates, lookahead_frenet_rates
 from baselines.wheel_pi import WheelPIGains, pi_gains, pi_step
 from nh_envs.dynamics.rigid import accelerations
-from nh_envs.estimation import EKFNoise, OdometryEKF, ekf_motion
 from nh_envs.params import get_robot
-from nh_envs.tasks import wrap_angle
+from nh_envs.sim.tasks import wrap_angle
 
 
 def _ix(env):

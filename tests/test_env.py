@@ -231,7 +231,7 @@ def test_reward_cannot_be_gamed():
 
 
 def test_reward_keeps_paying_below_a_centimetre():
-    from nh_envs.tasks import RewardWeights, tracking_reward
+    from nh_envs.sim.tasks import RewardWeights, tracking_reward
 
     w = RewardWeights()
     r = [tracking_reward(d, 0.0, 0.0, 0.0, 0.0, 0.0, w, math) for d in (0.01, 0.003, 0.001)]

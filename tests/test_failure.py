@@ -1,4 +1,4 @@
-"""The numerical-failure contract (nh_envs.dynamics.bounds, nh_envs.step) and the input ranges.
+"""The numerical-failure contract (nh_envs.dynamics.bounds, nh_envs.sim.step) and the input ranges.
 
 One rule in both envs: a step whose plant raises a math error, whose new state is not valid
 (not finite, or beyond the physical bounds) or whose observation would overflow float32 ends

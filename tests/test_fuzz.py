@@ -28,10 +28,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import nh_envs  # noqa: F401
-from nh_envs.config import MISMATCH_FIELDS
 from nh_envs.dynamics.bounds import state_bounds
 from nh_envs.params import PRESETS
-from nh_envs.step import MATH_ERRORS
+from nh_envs.sim.config import MISMATCH_FIELDS
+from nh_envs.sim.step import MATH_ERRORS
 from nh_envs.vector import NonholonomicVectorEnv
 
 HAVE_PYMUNK = importlib.util.find_spec("pymunk") is not None

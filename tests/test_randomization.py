@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import nh_envs  # noqa: F401
-from nh_envs.randomization import HELD_OUT_SPLINE_SEEDS, Randomization
 from nh_envs.references import Circle, FigureEight, Lemniscate, RandomSpline
+from nh_envs.sim.randomization import HELD_OUT_SPLINE_SEEDS, Randomization
 
 RANGES = {
     "reference": ["random_spline", "circle", "lemniscate", "figure_eight"],

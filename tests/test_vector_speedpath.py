@@ -1,5 +1,5 @@
 """The vector env's fast paths give the numbers of the formulas they stand for, bit for bit:
-the tabulated reference (nh_envs.reference_table), the rigid RK4 on the stacked state, the
+the tabulated reference (nh_envs.references.table), the rigid RK4 on the stacked state, the
 saturation without np.clip's wrapper, the one-copy column assembly, the optional
 measurement infos."""
 
@@ -14,8 +14,8 @@ import pytest
 import nh_envs  # noqa: F401
 from nh_envs.dynamics import rigid
 from nh_envs.params import get_robot
-from nh_envs.reference_table import MAX_TABLE_STEPS, TabulatedReference, tabulable
 from nh_envs.references import REFERENCES, make_reference
+from nh_envs.references.table import MAX_TABLE_STEPS, TabulatedReference, tabulable
 from nh_envs.vector import NonholonomicVectorEnv, _columns
 
 DT = 0.02

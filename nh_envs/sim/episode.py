@@ -14,13 +14,13 @@ from typing import Any
 
 import numpy as np
 
+from ..dynamics.bounds import check_start
+from ..dynamics.disturbance import Disturbance
+from ..params import RobotParams
+from ..validation import pair, triple
 from .config import EnvConfig
-from .dynamics.bounds import check_start
-from .dynamics.disturbance import Disturbance
-from .params import RobotParams
 from .randomization import EpisodeDraw
 from .tasks import ParkingTask, Task
-from .validation import pair, triple
 
 __all__ = ["Episode", "new_episode", "RESET_OPTIONS"]
 
@@ -75,7 +75,7 @@ def new_episode(
     ``|θ| ≤ 1e6 rad``, ``(v, ω)`` within the true robot's bounds), else ``ValueError`` naming
     the option.
     Without them the start is ``cfg.initial_pose`` if given, else the seeded start offset.
-    ``draw`` (from ``randomize=``, :class:`~nh_envs.randomization.EpisodeDraw`) changes the
+    ``draw`` (from ``randomize=``, :class:`~nh_envs.sim.randomization.EpisodeDraw`) changes the
     true robot, the disturbance and the start-offset widths; the nominal robot stays
     ``cfg.robot``. Every number is drawn in a fixed order, whether or not the options override
     it (determinism).

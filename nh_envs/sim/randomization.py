@@ -55,11 +55,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .dynamics.disturbance import DisturbanceSpec
-from .params import RobotParams
-from .references import REFERENCES, FigureEight, Lemniscate, make_reference
+from ..dynamics.disturbance import DisturbanceSpec
+from ..params import RobotParams
+from ..references import REFERENCES, FigureEight, Lemniscate, make_reference
+from ..validation import InvalidTypeError, integer, known_keys, pair
 from .tasks import Task, TrackingTask
-from .validation import InvalidTypeError, integer, known_keys, pair
 
 if TYPE_CHECKING:  # pragma: no cover
     from .config import EnvConfig
@@ -177,7 +177,7 @@ class Randomization:
         s(self, "spline_seed", (lo_seed, hi_seed))
         if self.plant is not None:
             plants = _names("plant", self.plant)
-            from .dynamics import PLANTS
+            from ..dynamics import PLANTS
 
             bad = sorted(set(plants) - set(PLANTS))
             if not plants or bad:
@@ -208,7 +208,7 @@ class Randomization:
 
 @dataclass(frozen=True)
 class EpisodeDraw:
-    """One draw: what :func:`nh_envs.episode.new_episode` applies on top of the env's config."""
+    """One draw: what :func:`nh_envs.sim.episode.new_episode` applies on top of the env's config."""
 
     task: Task  # the episode's task (a new reference when ``reference`` is randomized)
     factors: tuple[tuple[str, float], ...] = ()  # true robot = nominal × these (after mismatch)
@@ -248,9 +248,9 @@ def _check_draws(r: Randomization, config: EnvConfig) -> None:
     """Refuse at construction ranges whose draws an episode would refuse at reset: every
     range lies within the accepted values of what it draws (the plant's ε and grip, the robot
     fields, the start offsets, the disturbance bound, the references' parameters)."""
+    from ..dynamics.flexible.model import EPSILON_RANGE, GRIP_RANGE
+    from ..references._common import LENGTH_RANGE, PERIOD_RANGE, SPEED_RANGE
     from .config import MAX_START_OFFSET
-    from .dynamics.flexible.model import EPSILON_RANGE, GRIP_RANGE
-    from .references._common import LENGTH_RANGE, PERIOD_RANGE, SPEED_RANGE
 
     _within("epsilon", r.epsilon, *EPSILON_RANGE)
     _within("grip", r.grip, GRIP_RANGE[0], 1.0)

@@ -24,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from .references import Reference, RefSample
+from .base import Reference
+from .sample import RefSample
 
 __all__ = ["TabulatedReference", "MAX_TABLE_STEPS", "tabulable"]
 

@@ -41,8 +41,8 @@ from typing import Any
 
 import numpy as np
 
-from .references import Path, Reference, RefSample, TargetPose
-from .validation import pair, positive
+from ..references import Path, Reference, RefSample, TargetPose
+from ..validation import pair, positive
 
 __all__ = [
     "wrap_angle",

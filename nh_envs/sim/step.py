@@ -32,9 +32,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..dynamics.bounds import FLOAT32_MAX
+from ..dynamics.rigid import body_velocity
 from .config import EnvConfig
-from .dynamics.bounds import FLOAT32_MAX
-from .dynamics.rigid import body_velocity
 from .tasks import Task, TaskOut, tracking_reward, wrap_angle
 
 __all__ = [
@@ -66,7 +66,7 @@ def observe_components(
     mem: Any,
     m: ModuleType,
 ) -> tuple[TaskOut, list[Any]]:
-    """The task evaluation and the measurement vector (:mod:`nh_envs.measurement` layout).
+    """The task evaluation and the measurement vector (:mod:`nh_envs.sim.measurement` layout).
 
     ``meas`` is the plant's ``(v, ω, ΩR, ΩL, slip_w, slip_R, slip_L)``, already noisy if the
     env adds noise; ``pose`` likewise.

@@ -52,7 +52,7 @@ from typing import Any
 
 import numpy as np
 
-from .tasks import wrap_angle
+from nh_envs.sim.tasks import wrap_angle
 
 __all__ = [
     "EKFNoise",

@@ -2,7 +2,7 @@
 
 :func:`build_config` turns the keyword arguments of :class:`~nh_envs.env.NonholonomicEnv`
 (``gym.make(id, **kwargs)``) into a frozen :class:`EnvConfig` and the episode's
-:class:`~nh_envs.tasks.Task`. Every kwarg is validated here, by :mod:`nh_envs.validation`,
+:class:`~nh_envs.sim.tasks.Task`. Every kwarg is validated here, by :mod:`nh_envs.validation`,
 with a message that names it; kwargs that are not env kwargs go to the reference's factory.
 """
 
@@ -12,12 +12,11 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from .dynamics.bounds import check_start
-from .dynamics.disturbance import DisturbanceSpec, make_disturbance_spec
-from .params import RobotParams, get_robot
-from .references import Path, Reference, TargetPose, make_path, make_reference
-from .tasks import TASKS, ParkingTask, PathFollowingTask, Task, TrackingTask
-from .validation import (
+from ..dynamics.bounds import check_start
+from ..dynamics.disturbance import DisturbanceSpec, make_disturbance_spec
+from ..params import RobotParams, get_robot
+from ..references import Path, Reference, TargetPose, make_path, make_reference
+from ..validation import (
     InvalidTypeError,
     boolean,
     choice,
@@ -28,6 +27,7 @@ from .validation import (
     real,
     triple,
 )
+from .tasks import TASKS, ParkingTask, PathFollowingTask, Task, TrackingTask
 
 __all__ = [
     "EnvConfig",
