@@ -8,7 +8,6 @@ core (:mod:`nh_envs.sim.step`) that the vector env (:mod:`nh_envs.vector`) share
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -18,13 +17,24 @@ from gymnasium import spaces
 from .dynamics import make_plant
 from .dynamics.bounds import state_bounds
 from .dynamics.plant import Plant
-from .dynamics.rigid import saturate_scalar
 from .params import RobotParams
-from .references import Path, Reference, TargetPose, check_feasible
+from .references import check_feasible
 from .sim.config import EnvConfig, build_config
 from .sim.episode import Episode, new_episode
+from .sim.kwargs import arguments_doc, split_kwargs
 from .sim.measurement import MEASUREMENT_NAMES, MeasurementLayout
-from .sim.step import MATH_ERRORS, Snapshot, observe, representable, transition
+from .sim.step import (
+    MATH_ERRORS,
+    EpisodeConstants,
+    EpisodeState,
+    Snapshot,
+    actuate,
+    draw_noise,
+    observe,
+    refuse_start,
+    representable,
+    transition,
+)
 from .sim.tasks import Task, TrackingTask
 from .validation import boolean, choice, real_array
 
@@ -38,117 +48,92 @@ _F64 = np.dtype(np.float64)
 class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
     """A torque-driven differential-drive robot on a rigid, flexible (ε-slip) or pymunk plant.
 
-    **Tasks** (chosen by the registered id): ``tracking`` of a time-indexed reference,
-    ``path_following`` of a geometric path at a speed profile, and ``parking`` at a target pose
-    (:mod:`nh_envs.sim.tasks` documents the errors and the reward).
+        ## Description
 
-    **Action**: ``Box(-1, 1, (2,))``, the fraction of each wheel's *nominal* torque limit
-    ``(τR, τL)/τ_max`` (the plant saturates at the true limit, ``mismatch={"torque_limit": f}``):
-    an array-like of two real numbers (bools, complex numbers, strings, objects and other shapes
-    raise an error naming ``action``). Out-of-range entries are clipped; a non-finite one
-    raises ``ValueError``.
+        The robot's wheel torques drive the plant of docs/models.md (rigid: Fierro & Lewis
+        (1997), eq. (11); flexible: the ε-slip model; pymunk: a rigid body with contacts). The id
+        chooses the task: ``tracking`` of a time-indexed reference, ``path_following`` of a
+        geometric path at a speed profile, or ``parking`` at a target pose
+        (:mod:`nh_envs.sim.tasks` defines the errors). The nominal robot (``robot=``) is what
+        controllers believe; ``friction``, ``mismatch`` and ``disturbance`` are properties of the
+        true plant that the nominal model does not know.
 
-    **Observation** (``observation=``):
+        ## Action Space
 
-    * ``"task"`` (default, for RL): invariant to where the robot stands in the world: the
-      robot-frame error, ``ν``, ``ν_r``, ``ν̇_r``, three look-ahead points of the reference in the
-      robot frame (0.25, 0.5, 1 s ahead) and the previous action.
-    * ``"measurement"`` (for the classical controllers): the full measurement as a flat vector
-      (:data:`MEASUREMENT_NAMES` then the task's extras). It carries the true slip velocities on
-      the flexible plant: a controller that reads them must say so (they are privileged).
+        ``Box(-1, 1, (2,), float32)``: ``(τR, τL) / τ_max``, each wheel's torque as a fraction of
+        the *nominal* limit, applied within the *true* limit (``mismatch={"torque_limit": f}``;
+        :func:`nh_envs.sim.step.actuate`). An array-like of two real numbers; out-of-range entries
+        are clipped, a non-finite one raises ``ValueError``, other types and shapes raise an error
+        naming ``action``.
 
-    ``env.unwrapped.observation_names`` names the fields in both modes.
+        ## Observation Space
 
-    **info**: ``measurement`` (``time, pose, velocity, wheel_speeds, wheel_angles, torque``
-    [applied, N m], ``reference`` {``pose, velocity, acceleration, omega_ddot``}, ``slip``),
-    ``measurement_vector`` (the "measurement" observation, named by ``measurement_names``, in
-    either mode: residual agents run a baseline on it), ``position_error`` and ``heading_error``
-    (true state, for metrics), ``numerical_failure``,
-    and ``collision`` (pymunk plant).
+        ``Box(-inf, inf, (d,), float32)``, its fields named by ``env.unwrapped.observation_names``:
 
-    **Episode**: truncated at ``duration`` (``dt`` × steps, at most 1e4 s); terminated when the
-    robot loses the reference (``max_error``), on a collision that terminates, or on a
-    *numerical failure*: the plant raised a math error (domain, division by zero, overflow), the
-    new state is not valid (not finite, or beyond the physical bounds of
-    :mod:`nh_envs.dynamics.bounds`: ``|x|, |y| ≤ 1e6 m``, speeds within 1e3 × the robot's top
-    speed), or the observation would not be finite in float32. Then
-    ``info["numerical_failure"]`` is True, the reward 0 and the observation the last valid one:
-    an observation is never NaN or inf (:mod:`nh_envs.sim.step`; the vector env flags row by row
-    with the same rule). ``reset`` refuses a start outside those bounds, naming the option.
+        * ``observation="task"`` (default, for RL): invariant to where the robot stands: the
+          robot-frame errors, ``ν``, ``ν_r``, ``ν̇_r``, three look-ahead points of the reference in
+          the robot frame (0.25, 0.5, 1 s ahead) and the previous action.
+        * ``observation="measurement"`` (for the classical controllers): the measurement vector
+          (:data:`MEASUREMENT_NAMES`, then the task's extras). It carries the true slip velocities
+          on the flexible plant: a controller that reads them must say so (they are privileged).
 
-    The nominal robot (``robot=``) is what controllers believe; ``friction``, ``mismatch``
-    (factors on mass, inertia, wheel radius, half track, ...) and ``disturbance`` are properties
-    of the true plant that the nominal model does not know.
+        ``info`` holds ``measurement`` (``time, pose, velocity, wheel_speeds, wheel_angles,
+        torque`` [applied, N m], ``reference`` {``pose, velocity, acceleration, omega_ddot``},
+        ``slip``), ``measurement_vector`` (named by ``measurement_names``, in either mode),
+        ``position_error`` and ``heading_error`` (of the true state, for metrics),
+        ``numerical_failure`` and, on the pymunk plant, ``collision``.
 
-    Version History
-    ---------------
-    * v0: initial release (rigid, flexible and pymunk plants; tracking, path following, parking).
+        ## Rewards
+
+        ``r = w_g exp(−(ρ/σ)²) + w_s exp(−ρ/λ) + w_h exp(−(e_h/σ_h)²) [+ w_v exp(−((v − v*)/σ_v)²)]
+        − 0.05 |a|²/2 − 0.1 |a − a_prev|²/2``, in ``[−0.45, 1]``, of the true state's distance
+        ``ρ`` and heading error ``e_h`` (:func:`nh_envs.sim.tasks.tracking_reward`); 0 on a
+        numerical failure.
+
+        ## Starting State
+
+        The task's start pose (the reference's at ``t = 0``, or around the parking target) plus a
+        uniform offset of half-widths ``init_position`` [m] and ``init_heading`` [rad], or
+        ``initial_pose``; the velocity ``initial_velocity``. ``reset(options={"pose": ...,
+        "velocity": ...})`` overrides them. ``reset`` refuses a start outside the physical bounds
+        of :mod:`nh_envs.dynamics.bounds`, or whose observation float32 cannot hold, naming it.
+
+        ## Episode End
+
+        * Truncation: at ``duration`` (``dt`` × steps, at most 1e4 s), or the path's end.
+        * Termination: the robot lost the reference (``max_error``), a collision that terminates
+          (``collision_terminates``), or a *numerical failure*: the plant raised a math error
+          (domain, division by zero, overflow), the new state is not valid (not finite, or beyond
+          :mod:`nh_envs.dynamics.bounds`: ``|x|, |y| ≤ 1e6 m``, speeds within 1e3 × the robot's
+          top speed), or the observation would not be finite in float32. Then
+          ``info["numerical_failure"]`` is True, the reward 0 and the observation the last valid
+          one: an observation is never NaN or inf (:mod:`nh_envs.sim.step`; the vector env
+          flags row by row with the same rule).
+
+        ## Arguments
+
+        Keyword arguments (:data:`nh_envs.sim.kwargs.ENV_KWARG_SPECS`; any other kwarg goes to
+        the reference's factory, e.g. ``radius=``, ``speed=``, ``seed=``):
+
+    {arguments}
+
+        ## Version History
+
+        * v0: initial release (rigid, flexible and pymunk plants; tracking, path following, parking).
     """
+
+    __doc__ = __doc__.replace("{arguments}", arguments_doc())  # type: ignore[union-attr]
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 50}  # noqa: RUF012
 
-    def __init__(
-        self,
-        task: str = "tracking",
-        *,
-        plant: str = "rigid",
-        robot: str | RobotParams = "pioneer_p3dx",
-        reference: str | Reference | Path | TargetPose | None = None,
-        target: Sequence[float] | None = None,
-        path_speed: float | Sequence[float] | None = None,
-        dt: float = 0.02,
-        duration: float = 20.0,
-        n_substeps: int | None = None,
-        friction: Any = None,
-        mismatch: Mapping[str, float] | None = None,
-        disturbance: Any = None,
-        noise: Any = None,
-        observation: str = "task",
-        action_delay: bool = False,
-        init_position: float = 0.1,
-        init_heading: float = 0.1,
-        initial_pose: Sequence[float] | None = None,
-        initial_velocity: Sequence[float] = (0.0, 0.0),
-        max_error: float | None = None,
-        epsilon: float | None = None,
-        grip: float | None = None,
-        obstacles: Sequence[Mapping[str, Any]] | None = None,
-        arena: float | Sequence[float] | None = None,
-        collision_terminates: bool | None = None,
-        randomize: Mapping[str, Any] | None = None,
-        render_mode: str | None = None,
-        **reference_kwargs: Any,
-    ) -> None:
+    def __init__(self, task: str = "tracking", **kwargs: Any) -> None:
+        kw, reference_kwargs = split_kwargs(kwargs)
+        render_mode, collision_terminates = kw["render_mode"], kw["collision_terminates"]
+        randomize = kw["randomize"]
         if render_mode is not None:
             choice("render_mode", render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
-        self.config, self.task = build_config(
-            task,
-            plant=plant,
-            robot=robot,
-            reference=reference,
-            target=target,
-            path_speed=path_speed,
-            dt=dt,
-            duration=duration,
-            n_substeps=n_substeps,
-            friction=friction,
-            mismatch=mismatch,
-            disturbance=disturbance,
-            noise=noise,
-            observation=observation,
-            action_delay=action_delay,
-            init_position=init_position,
-            init_heading=init_heading,
-            initial_pose=initial_pose,
-            initial_velocity=initial_velocity,
-            max_error=max_error,
-            epsilon=epsilon,
-            grip=grip,
-            obstacles=obstacles,
-            arena=arena,
-            reference_kwargs=reference_kwargs,
-        )
+        self.config, self.task = build_config(task, kw, reference_kwargs)
         self._plant_key: tuple[str, tuple[tuple[str, Any], ...]] = (
             self.config.plant,
             self.config.plant_options,
@@ -237,28 +222,35 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         ep = new_episode(self.config, task, rng, options, draw)
         self._episode = ep
         self.nominal_robot, self.true_robot = ep.nominal, ep.robot
-        self._dist = ep.disturbance
-        #: the bounds of a valid state of this episode's robot (dynamics.bounds)
-        self._bounds = state_bounds(ep.robot)
+        #: what stays fixed during this episode (task, config, true robot, bounds, ...)
+        self.constants = EpisodeConstants(
+            task,
+            self.config,
+            ep.robot,
+            ep.nominal.torque_limit,
+            state_bounds(ep.robot),  # a valid state of this episode's robot (dynamics.bounds)
+            ep.disturbance,
+            self.collision_terminates,
+        )
         states, events = self.plant.initial_state(
             np.array([ep.pose]), np.array([ep.velocity]), ep.robot
         )
-        self._s = tuple(float(c) for c in states[0])
+        #: what changes from step to step (time, step index, plant state, task memory, ...)
+        self.episode_state = EpisodeState(
+            0.0,
+            0,
+            tuple(float(c) for c in states[0]),
+            task.new_memory(ep.pose[0], ep.pose[1]),
+            (0.0, 0.0),
+            (0.0, 0.0),
+        )
         collision = bool(events["collision"][0]) if self._has_collision else None
-        self._t = 0.0
-        self._k = 0
-        self._mem = task.new_memory(ep.pose[0], ep.pose[1])
-        self._prev_action = (0.0, 0.0)
-        self._torque = (0.0, 0.0)
         self.trail = [(ep.pose[0], ep.pose[1])]
         cols, mvec, errors = observe(
-            self.task, self.config, self.true_robot, self._snapshot(), self._prev_action, math
+            self.constants, self._snapshot(), self._noise(), (0.0, 0.0), math
         )
         if not representable(cols, mvec):
-            raise ValueError(
-                "the start observation is not finite in float32 (check the reference's "
-                f"parameters and the start state): {cols!r}"
-            )
+            refuse_start(f": {cols!r}")
         obs, info = self._finish(cols, mvec, errors, collision)
         self._last_obs = obs
         if self.render_mode == "human":
@@ -283,74 +275,65 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._episode is None:
             raise RuntimeError("call reset() before step()")
         a = self._check_action(action)
-        cfg, robot = self.config, self.true_robot
-        if cfg.action_delay:
-            act = self._prev_action if self._k > 0 else (0.0, 0.0)
-        else:
-            act = a
-        lim = self.nominal_robot.torque_limit  # the action is a fraction of the nominal limit
-        torque = saturate_scalar((act[0] * lim, act[1] * lim), robot)  # applied: the true limit
-        d = self._dist(self._t) if self._dist is not None else (0.0, 0.0)
+        consts, st = self.constants, self.episode_state
+        torque, dist = actuate(consts, st, a, math)
+        k = st.k + 1
         try:
-            s_new, events = self.plant.step_scalar(self._s, torque, d, robot, cfg.dt)
+            s_new, events = self.plant.advance_scalar(
+                st.plant, torque, dist, consts.robot, consts.config.dt
+            )
         except MATH_ERRORS:  # a math domain error, a division by zero or an overflow
-            self._k += 1
-            return self._failure(a)
-        self._k += 1
-        if not self.plant.is_valid_scalar(s_new, robot, self._bounds):
-            return self._failure(a)
-        self._s = s_new
+            return self._failure(st._replace(k=k, prev_action=a))
+        if not self.plant.is_valid_scalar(s_new, consts.robot, consts.bounds):
+            return self._failure(st._replace(k=k, prev_action=a))
+        prev = st.prev_action
+        st = self.episode_state = EpisodeState(k * consts.config.dt, k, s_new, st.mem, a, torque)
         collision = bool(events["collision"]) if self._has_collision else None
-        self._t = self._k * cfg.dt
-        self._torque = torque
-        pa = self._prev_action
-        self._prev_action = a
         try:
             cols, reward, terminated, truncated, mvec, errors = transition(
-                self.task,
-                cfg,
-                robot,
+                consts,
                 self._snapshot(),
-                self._k,
-                a,
-                pa,
-                a,
+                self._noise(),
+                k,
+                (a, prev),
                 collision,
-                self.collision_terminates,
-                math,
+                m=math,
             )
         except MATH_ERRORS:
-            return self._failure(a)
+            return self._failure(st)
         if not representable(cols, mvec):  # the float32 observation would overflow
-            return self._failure(a)
+            return self._failure(st)
         obs, info = self._finish(cols, mvec, errors, collision)
         self._last_obs = obs
         if self.render_mode is not None:
-            self.trail.append((self._s[0], self._s[1]))
+            self.trail.append((s_new[0], s_new[1]))
             if self.render_mode == "human":
                 self.render()
         return obs, reward, terminated, truncated, info
 
-    def _failure(
-        self, a: tuple[float, float]
-    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """A numerical failure (:mod:`nh_envs.dynamics.bounds`): the episode ends, the last
-        valid observation is returned with reward 0 and ``info["numerical_failure"]``."""
-        self._prev_action = a
+    def _failure(self, state: EpisodeState) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """A numerical failure (:mod:`nh_envs.dynamics.bounds`): the episode ends in
+        ``state``, the last valid observation is returned with reward 0 and
+        ``info["numerical_failure"]``."""
+        self.episode_state = state
         info = {"numerical_failure": True, "position_error": math.nan, "heading_error": math.nan}
         return self._last_obs.copy(), 0.0, True, False, info
 
+    def _noise(self) -> list[float] | None:
+        """This observation's measurement-noise draws (None without noise)."""
+        return draw_noise(self.np_random) if self.config.noisy else None
+
     def _snapshot(self) -> Snapshot:
-        """The current true state as the step core's components (with the noise draws)."""
-        s, cfg = self._s, self.config
+        """The current true state as the step core's components."""
+        st = self.episode_state
+        s = st.plant
         return Snapshot(
-            self._t,
+            st.t,
             (s[0], s[1], s[2]),
-            self.plant.observe_scalar(s, self.true_robot),
+            self.plant.observe_scalar(s, self.constants.robot),
             (s[3], s[4]),
-            self._torque,
-            self._mem,
-            self.np_random.normal(size=5).tolist() if cfg.noisy else None,
+            st.torque,
+            st.mem,
         )
 
     def _finish(
@@ -375,7 +358,7 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
     @property
     def state(self) -> tuple[float, ...]:
         """The plant's true state tuple (read-only view for renderers and tests)."""
-        return self._s
+        return self.episode_state.plant
 
     @property
     def last_info(self) -> dict[str, Any] | None:
@@ -384,7 +367,7 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
 
     @property
     def time(self) -> float:
-        return self._t
+        return self.episode_state.t
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

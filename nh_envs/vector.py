@@ -34,11 +34,21 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .dynamics.bounds import state_bounds
-from .dynamics.rigid import saturate
 from .env import NonholonomicEnv
 from .references.table import TabulatedReference, tabulable
 from .sim.episode import Episode, new_episode
-from .sim.step import MATH_ERRORS, Snapshot, observe, representable_rows, transition
+from .sim.step import (
+    MATH_ERRORS,
+    EpisodeConstants,
+    EpisodeState,
+    Snapshot,
+    actuate,
+    draw_noise_rows,
+    observe,
+    refuse_start,
+    representable_rows,
+    transition,
+)
 from .sim.tasks import Task, TrackingTask
 from .validation import integer, real_array
 
@@ -175,22 +185,35 @@ class NonholonomicVectorEnv(VectorEnv):
         # each sub-env draws from its own generator, seeded as a single env's reset(seed=s + i)
         if seed is not None or len(self._rngs) != n:
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
-        d = self.plant.state_dim
-        self._state = np.zeros((n, d))
-        self._k = np.zeros(n, dtype=np.int64)
-        self._prev_action = np.zeros((n, 2))
-        self._torque = np.zeros((n, 2))
-        self._mem = np.zeros(n)
-        self._episodes: list[Episode] = [None] * n  # type: ignore[list-item]
-        self._last_obs = np.zeros((n, self._obs_dim), dtype=np.float32)
-        self._bounds = state_bounds(self._template.true_robot)
-        self._reset_rows(np.arange(n), options)
-        cols, mvec, errors = observe(
+        t = self._template
+        #: what stays fixed for the batch (the step core's task: tabulated when it can be)
+        self.constants = EpisodeConstants(
             self._step_task,
             self.config,
-            self._template.true_robot,
+            t.true_robot,
+            t.nominal_robot.torque_limit,
+            state_bounds(t.true_robot),
+            self._disturbances,
+            t.collision_terminates,
+        )
+        #: the batch's episode state: (N,) times and step indices, the (N, d) plant state, ...
+        self.episode_state = EpisodeState(
+            np.zeros(n),
+            np.zeros(n, dtype=np.int64),
+            np.zeros((n, self.plant.state_dim)),
+            np.zeros(n),
+            np.zeros((n, 2)),
+            np.zeros((n, 2)),
+        )
+        self._episodes: list[Episode] = [None] * n  # type: ignore[list-item]
+        self._last_obs = np.zeros((n, self._obs_dim), dtype=np.float32)
+        self._reset_rows(np.arange(n), options)
+        st = self.episode_state
+        cols, mvec, errors = observe(
+            self.constants,
             self._snapshot(),
-            (self._prev_action[:, 0], self._prev_action[:, 1]),
+            self._noise(),
+            (st.prev_action[:, 0], st.prev_action[:, 1]),
             np,
         )
         with np.errstate(all="ignore"):
@@ -225,24 +248,19 @@ class NonholonomicVectorEnv(VectorEnv):
             }
         keep = np.ones(self.num_envs, dtype=bool)
         keep[idx] = False
-        mem = self._mem.copy()
-        # observing the batch draws measurement noise from every row's generator: the rows
-        # that do not reset get their generators back
-        kept = np.flatnonzero(keep).tolist() if self.config.noisy else []
-        states = [(i, self._rngs[i].bit_generator.state) for i in kept]
+        mem = self.episode_state.mem.copy()
         self._reset_rows(idx)
-        pa = self._prev_action
+        st = self.episode_state
+        # only the reset rows draw their noise: the other rows' generators are untouched
+        noise = draw_noise_rows(self._rngs, idx.tolist()) if self.config.noisy else None
         cols, mvec, errors = observe(
-            self._step_task,
-            self.config,
-            self.true_robot,
+            self.constants,
             self._snapshot(),
-            (pa[:, 0], pa[:, 1]),
+            noise,
+            (st.prev_action[:, 0], st.prev_action[:, 1]),
             np,
         )
-        for i, st in states:
-            self._rngs[i].bit_generator.state = st
-        self._mem[keep] = mem[keep]
+        st.mem[keep] = mem[keep]  # observing the batch moved every row's task memory
         with np.errstate(all="ignore"):
             obs64, mv = self._arrays(cols, mvec)
             self._check_reset_rows(representable_rows(obs64, mv), ~keep)
@@ -258,22 +276,35 @@ class NonholonomicVectorEnv(VectorEnv):
     def _reset_rows(self, rows: np.ndarray, options: dict[str, Any] | None = None) -> None:
         cfg = self.config
         robot = self._template.true_robot
+        st = self.episode_state
         for i in rows:
             ep = new_episode(cfg, self.task, self._rngs[i], options)
             self._episodes[i] = ep
             mem = self.task.new_memory(ep.pose[0], ep.pose[1])
-            self._mem[i] = mem[0] if mem else 0.0
+            st.mem[i] = mem[0] if mem else 0.0
         poses = np.array([self._episodes[i].pose for i in rows])
         vels = np.array([self._episodes[i].velocity for i in rows])
         states, events = self.plant.initial_state(poses, vels, robot)
-        self._state[rows] = states
+        st.plant[rows] = states
         if "collision" in self.plant.event_names:  # the start overlap of each row set
             if self._collision is None:
                 self._collision = np.zeros(self.num_envs, dtype=bool)
             self._collision[rows] = events["collision"]
-        self._k[rows] = 0
-        self._prev_action[rows] = 0.0
-        self._torque[rows] = 0.0
+        st.k[rows] = 0
+        st.prev_action[rows] = 0.0
+        st.torque[rows] = 0.0
+        self.episode_state = st._replace(t=st.k * cfg.dt)
+
+    def _disturbances(self, t: np.ndarray) -> np.ndarray:
+        """The rows' disturbances ``(N, 2)`` at their times ``t`` (each episode its own)."""
+        if self.config.disturbance.kind == "none":
+            return self._no_dist
+        return np.array(
+            [
+                ep.disturbance(float(ti)) if ep.disturbance is not None else (0.0, 0.0)
+                for ep, ti in zip(self._episodes, t)
+            ]
+        )
 
     # -- step -------------------------------------------------------------------------
     def step(
@@ -295,60 +326,41 @@ class NonholonomicVectorEnv(VectorEnv):
         if self._looped:
             return self._step_looped(a)
 
-        cfg = self.config
-        robot = self._template.true_robot
+        consts, st = self.constants, self.episode_state
         resetting = self._autoreset
         active = ~resetting
-        if cfg.action_delay:
-            applied = np.where((self._k > 0)[:, None], self._prev_action, 0.0)
-        else:
-            applied = a
-        # a fraction of the nominal limit, applied within the true one
-        torque = saturate(applied * self._template.nominal_robot.torque_limit, robot)
-        if cfg.disturbance.kind != "none":
-            t_now = self._k * cfg.dt
-            dist = np.array(
-                [
-                    ep.disturbance(float(ti)) if ep.disturbance is not None else (0.0, 0.0)
-                    for ep, ti in zip(self._episodes, t_now)
-                ]
-            )
-        else:
-            dist = self._no_dist
+        torque, dist = actuate(consts, st, a, np)
         with np.errstate(all="ignore"):  # a diverging row warns: it is flagged instead
             new_state, events, valid = self._step_plant(torque, dist)
         if "collision" in self.plant.event_names:
             self._collision = np.array(events["collision"], dtype=bool)
         failed = active & ~valid
         ok = active & valid
-        pa = self._prev_action
+        pa = st.prev_action
         if _all(ok):  # the common case: whole-array updates, no boolean indexing
-            self._state = new_state
-            self._k += 1
-            self._torque = torque
-            self._prev_action = a.copy()
+            st = st._replace(k=st.k + 1, plant=new_state, prev_action=a.copy(), torque=torque)
         else:
-            self._state[ok] = new_state[ok]
-            self._k[active] += 1
-            self._torque[ok] = torque[ok]
-            self._prev_action = pa.copy()
-            self._prev_action[active] = a[active]
+            st.plant[ok] = new_state[ok]
+            st.k[active] += 1
+            st.torque[ok] = torque[ok]
+            kept = pa.copy()
+            kept[active] = a[active]
+            st = st._replace(prev_action=kept)
+        self.episode_state = st._replace(t=st.k * consts.config.dt)
         if _any(resetting):
             self._reset_rows(np.flatnonzero(resetting))
+        st = self.episode_state
 
         with np.errstate(all="ignore"):  # rows of a failed observation warn: they are flagged
             cols, rewards, lost, truncated, mvec, errors = transition(
-                self._step_task,
-                cfg,
-                robot,
+                consts,
                 self._snapshot(),
-                self._k,
-                (a[:, 0], a[:, 1]),
-                (pa[:, 0], pa[:, 1]),
-                (self._prev_action[:, 0], self._prev_action[:, 1]),
+                self._noise(),
+                st.k,
+                ((a[:, 0], a[:, 1]), (pa[:, 0], pa[:, 1])),
                 self._collision,
-                self._template.collision_terminates,
-                np,
+                m=np,
+                obs_action=(st.prev_action[:, 0], st.prev_action[:, 1]),
             )
             obs64, mv = self._arrays(cols, mvec)
             rep = representable_rows(obs64, mv)
@@ -383,28 +395,30 @@ class NonholonomicVectorEnv(VectorEnv):
         raises :data:`~nh_envs.sim.step.MATH_ERRORS` (a plant that runs Python floats per row),
         the rows are stepped one by one and a row that raises is invalid, as in the single env.
         """
-        cfg, robot = self.config, self._template.true_robot
+        cfg, robot, state = self.config, self._template.true_robot, self.episode_state.plant
         try:
-            new_state, events = self.plant.step(self._state, torque, dist, robot, cfg.dt)
+            new_state, events = self.plant.advance(state, torque, dist, robot, cfg.dt)
         except MATH_ERRORS:
             new_state, events, raised = self._step_rows(torque, dist)
-            return new_state, events, self.plant.is_valid(new_state, robot, self._bounds) & ~raised
-        return new_state, events, self.plant.is_valid(new_state, robot, self._bounds)
+            return (
+                new_state,
+                events,
+                self.plant.is_valid(new_state, robot, self.constants.bounds) & ~raised,
+            )
+        return new_state, events, self.plant.is_valid(new_state, robot, self.constants.bounds)
 
     def _step_rows(
         self, torque: np.ndarray, dist: np.ndarray
     ) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
-        cfg, robot = self.config, self._template.true_robot
+        cfg, robot, state = self.config, self._template.true_robot, self.episode_state.plant
         n = self.num_envs
-        out = np.full_like(self._state, np.nan)
+        out = np.full_like(state, np.nan)
         raised = np.zeros(n, dtype=bool)
         events = {k: np.zeros(n, dtype=bool) for k in self.plant.event_names}
         for i in range(n):
             rows = slice(i, i + 1)
             try:
-                row, ev = self.plant.step(
-                    self._state[rows], torque[rows], dist[rows], robot, cfg.dt
-                )
+                row, ev = self.plant.advance(state[rows], torque[rows], dist[rows], robot, cfg.dt)
             except MATH_ERRORS:
                 raised[i] = True
                 continue
@@ -417,31 +431,27 @@ class NonholonomicVectorEnv(VectorEnv):
         """A start observation that float32 cannot hold is refused, as in the single env."""
         bad = rows & ~rep
         if bad.any():
-            raise ValueError(
-                "the start observation is not finite in float32 (check the reference's "
-                f"parameters and the start state) in sub-env(s) {np.flatnonzero(bad).tolist()}"
-            )
+            refuse_start(f" in sub-env(s) {np.flatnonzero(bad).tolist()}")
+
+    def _noise(self) -> list[np.ndarray] | None:
+        """Every row's measurement-noise draws, as five ``(N,)`` columns (None without)."""
+        return draw_noise_rows(self._rngs) if self.config.noisy else None
 
     def _snapshot(self) -> Snapshot:
         """The current true states as the step core's ``(N,)`` components."""
-        cfg, s = self.config, self._state
+        st = self.episode_state
+        s = st.plant
         pm = self.plant.observe(s, self._template.true_robot)
         vel, wheels, slip = pm["velocity"], pm["wheel_speeds"], pm["slip"]
-        noise = None
-        if cfg.noisy:
-            draws = np.array([r.normal(size=5) for r in self._rngs])
-            noise = [draws[:, j] for j in range(5)]
-        t = self._k * cfg.dt
         if self._ref_table is not None:
-            self._ref_table.bind(t, self._k.copy())
+            self._ref_table.bind(st.t, st.k.copy())
         return Snapshot(
-            t,
+            st.t,
             (s[:, 0], s[:, 1], s[:, 2]),
             (vel[:, 0], vel[:, 1], wheels[:, 0], wheels[:, 1], slip[:, 0], slip[:, 1], slip[:, 2]),
             (s[:, 3], s[:, 4]),
-            (self._torque[:, 0], self._torque[:, 1]),
-            self._mem,
-            noise,
+            (st.torque[:, 0], st.torque[:, 1]),
+            st.mem,
         )
 
     def _arrays(self, cols: list[Any], mvec: list[Any]) -> tuple[np.ndarray, np.ndarray]:

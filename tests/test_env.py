@@ -142,7 +142,7 @@ def test_numerical_failure_ends_episode_without_nan(monkeypatch):
     env = NonholonomicEnv("tracking", reference="circle", duration=2.0)
     obs0, _ = env.reset(seed=0)
     monkeypatch.setattr(
-        env.plant, "step_scalar", lambda s, *a, **k: (tuple(math.nan for _ in s), {})
+        env.plant, "advance_scalar", lambda s, *a, **k: (tuple(math.nan for _ in s), {})
     )
     obs, r, term, trunc, info = env.step(np.zeros(2))
     assert term and info["numerical_failure"]

@@ -137,7 +137,7 @@ def test_math_errors_of_the_scalar_path_are_flagged(monkeypatch, exc) -> None:
     def boom(*args, **kwargs):
         raise exc
 
-    monkeypatch.setattr(env.plant, "step_scalar", boom)
+    monkeypatch.setattr(env.plant, "advance_scalar", boom)
     obs, r, term, trunc, info = env.step(np.zeros(2))
     assert term and not trunc and info["numerical_failure"] and r == 0.0
     np.testing.assert_array_equal(obs, obs0)
@@ -157,11 +157,11 @@ def test_a_state_beyond_the_bounds_is_a_failure(monkeypatch) -> None:
     env = NonholonomicEnv("tracking", reference="circle", duration=2.0)
     env.reset(seed=0)
     far = (2e6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # finite, but 2000 km away
-    monkeypatch.setattr(env.plant, "step_scalar", lambda *a, **k: (far, {}))
+    monkeypatch.setattr(env.plant, "advance_scalar", lambda *a, **k: (far, {}))
     assert env.step(np.zeros(2))[4]["numerical_failure"]
     venv = NonholonomicVectorEnv(3, reference="circle", duration=2.0)
     venv.reset(seed=0)
-    real_step = venv.plant.step
+    real_step = venv.plant.advance
 
     def step(state, *args):
         out, events = real_step(state, *args)
@@ -169,7 +169,7 @@ def test_a_state_beyond_the_bounds_is_a_failure(monkeypatch) -> None:
         out[1, rigid.V] = 1e5  # 10x the speed bound
         return out, events
 
-    monkeypatch.setattr(venv.plant, "step", step)
+    monkeypatch.setattr(venv.plant, "advance", step)
     _, r, te, _, info = venv.step(np.zeros((3, 2)))
     np.testing.assert_array_equal(info["numerical_failure"], [False, True, False])
     np.testing.assert_array_equal(te, [False, True, False])

@@ -36,7 +36,7 @@ def _draws(seed: int, n: int, **kw):
     env.reset(seed=seed)
     for _ in range(n):
         u = env.unwrapped
-        d = u._dist
+        d = u.constants.disturbance
         out.append(
             (
                 u.task.reference,

@@ -143,8 +143,15 @@ class Plant(ABC):
     ) -> tuple[np.ndarray, Events]:
         """Advance ``(N, state_dim)`` by ``dt`` with torques ``(N, 2)`` (saturated here) and
         disturbances ``(N, 2)`` held; returns the new state and the step's events."""
-        state = np.asarray(state, dtype=float)
         tau = rigid.saturate(np.asarray(torque, dtype=float), robot)
+        return self.advance(state, tau, disturbance, robot, dt)
+
+    def advance(
+        self, state: np.ndarray, tau: np.ndarray, disturbance: np.ndarray, robot: Any, dt: float
+    ) -> tuple[np.ndarray, Events]:
+        """:meth:`step` with the torques ``tau`` already saturated (the envs' step core
+        saturates them once, :func:`nh_envs.sim.step.actuate`)."""
+        state = np.asarray(state, dtype=float)
         d = np.zeros_like(tau) if disturbance is None else np.asarray(disturbance, dtype=float)
         return self._advance(state, tau, d, robot, dt, self.n_substeps(robot))
 
@@ -202,8 +209,21 @@ class Plant(ABC):
         dt: float,
     ) -> tuple[tuple[float, ...], ScalarEvents]:
         """One env's :meth:`step` on a tuple of floats (``robot`` a ``RobotParams``)."""
-        tau_r, tau_l = rigid.saturate_scalar(torque, robot)
-        return self._advance_scalar(s, tau_r, tau_l, disturbance, robot, dt, self.n_substeps(robot))
+        return self.advance_scalar(s, rigid.saturate_scalar(torque, robot), disturbance, robot, dt)
+
+    def advance_scalar(
+        self,
+        s: tuple[float, ...],
+        tau: tuple[float, float],
+        disturbance: tuple[float, float],
+        robot: Any,
+        dt: float,
+    ) -> tuple[tuple[float, ...], ScalarEvents]:
+        """:meth:`step_scalar` with the torques ``tau`` already saturated (the single env's
+        step core saturates them once, :func:`nh_envs.sim.step.actuate`)."""
+        return self._advance_scalar(
+            s, tau[0], tau[1], disturbance, robot, dt, self.n_substeps(robot)
+        )
 
     def _advance_scalar(
         self,

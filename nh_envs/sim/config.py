@@ -8,7 +8,7 @@ with a message that names it; kwargs that are not env kwargs go to the reference
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -27,6 +27,7 @@ from ..validation import (
     real,
     triple,
 )
+from .kwargs import ENV_KWARGS
 from .tasks import TASKS, ParkingTask, PathFollowingTask, Task, TrackingTask
 
 __all__ = [
@@ -58,36 +59,6 @@ MISMATCH_FIELDS = (
     "wheel_inertia",
     "com_offset",
     "torque_limit",  # the true actuators' limit (the action stays a fraction of the nominal)
-)
-
-#: the keyword arguments of NonholonomicEnv (anything else goes to the reference)
-ENV_KWARGS = (
-    "plant",
-    "robot",
-    "reference",
-    "target",
-    "path_speed",
-    "dt",
-    "duration",
-    "n_substeps",
-    "friction",
-    "mismatch",
-    "disturbance",
-    "noise",
-    "observation",
-    "action_delay",
-    "init_position",
-    "init_heading",
-    "initial_pose",
-    "initial_velocity",
-    "max_error",
-    "epsilon",
-    "grip",
-    "obstacles",
-    "arena",
-    "collision_terminates",
-    "randomize",
-    "render_mode",
 )
 
 
@@ -241,34 +212,22 @@ def _with_kwarg_context(factory: Any, name: Any, kwargs: dict[str, Any]) -> Any:
 
 
 def build_config(
-    task: str,
-    *,
-    plant: str,
-    robot: str | RobotParams,
-    reference: Any,
-    target: Sequence[float] | None,
-    path_speed: Any,
-    dt: Any,
-    duration: Any,
-    n_substeps: int | None,
-    friction: Any,
-    mismatch: Any,
-    disturbance: Any,
-    noise: Any,
-    observation: str,
-    action_delay: Any,
-    init_position: Any,
-    init_heading: Any,
-    initial_pose: Any,
-    initial_velocity: Any,
-    max_error: Any,
-    epsilon: Any,
-    grip: Any,
-    obstacles: Any,
-    arena: Any,
-    reference_kwargs: dict[str, Any],
+    task: str, kwargs: Mapping[str, Any], reference_kwargs: Mapping[str, Any]
 ) -> tuple[EnvConfig, Task]:
-    """Validate the env's kwargs: the frozen config and the task (see the module docstring)."""
+    """Validate the env's kwargs: the frozen config and the task (see the module docstring).
+
+    ``kwargs`` holds every env kwarg of :data:`~nh_envs.sim.kwargs.ENV_KWARG_SPECS` (with its
+    default where not given: :func:`~nh_envs.sim.kwargs.split_kwargs`); ``reference_kwargs``
+    the others, for the reference's factory.
+    """
+    plant, robot, max_error = kwargs["plant"], kwargs["robot"], kwargs["max_error"]
+    epsilon, grip, obstacles, arena = (
+        kwargs["epsilon"],
+        kwargs["grip"],
+        kwargs["obstacles"],
+        kwargs["arena"],
+    )
+    initial_pose = kwargs["initial_pose"]
     choice("task", task, sorted(TASKS))
     if not isinstance(plant, str):
         raise InvalidTypeError(f"plant must be a plant name (a string), got {plant!r}")
@@ -283,27 +242,27 @@ def build_config(
         )
         if val is not None
     }
-    noise_pose, noise_wheel = _parse_noise(noise)
+    noise_pose, noise_wheel = _parse_noise(kwargs["noise"])
     if max_error is not None:
         positive("max_error", max_error, unit="m")
     config = EnvConfig(
         task=task,
         plant=plant,
         robot=get_robot(robot),
-        dt=real("dt", dt),
-        duration=real("duration", duration),
-        n_substeps=n_substeps,
-        friction=_parse_friction(friction),
-        mismatch=_parse_mismatch(mismatch),
-        disturbance=make_disturbance_spec(disturbance),
+        dt=real("dt", kwargs["dt"]),
+        duration=real("duration", kwargs["duration"]),
+        n_substeps=kwargs["n_substeps"],
+        friction=_parse_friction(kwargs["friction"]),
+        mismatch=_parse_mismatch(kwargs["mismatch"]),
+        disturbance=make_disturbance_spec(kwargs["disturbance"]),
         noise_pose=noise_pose,
         noise_wheel=noise_wheel,
-        observation=observation,
-        action_delay=boolean("action_delay", action_delay),
-        init_position=real("init_position", init_position),
-        init_heading=real("init_heading", init_heading),
+        observation=kwargs["observation"],
+        action_delay=boolean("action_delay", kwargs["action_delay"]),
+        init_position=real("init_position", kwargs["init_position"]),
+        init_heading=real("init_heading", kwargs["init_heading"]),
         initial_pose=None if initial_pose is None else triple("initial_pose", initial_pose),
-        initial_velocity=pair("initial_velocity", initial_velocity, what="(v, ω)"),
+        initial_velocity=pair("initial_velocity", kwargs["initial_velocity"], what="(v, ω)"),
         max_error=None if max_error is None else float(max_error),
         plant_options=tuple(sorted(plant_options.items())),
     )
@@ -317,6 +276,12 @@ def build_config(
         (0.0, 0.0, 0.0), config.initial_velocity, true_robot, velocity_name="initial_velocity"
     )
     built = build_task(
-        task, reference, dict(reference_kwargs), target, path_speed, config.duration, max_error
+        task,
+        kwargs["reference"],
+        dict(reference_kwargs),
+        kwargs["target"],
+        kwargs["path_speed"],
+        config.duration,
+        max_error,
     )
     return config, built

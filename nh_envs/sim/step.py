@@ -1,18 +1,22 @@
 """The one step core of the single and the vector env.
 
-Both envs advance the plant themselves (the single env on a tuple of floats, the vector env on
-an ``(N, d)`` array) and then hand the new state's *components* to the functions below: floats
-with ``m = math`` (the single env's fast path), ``(N,)`` arrays with ``m = numpy``. So the
-measurement noise, the task's errors and observation, the measurement vector, the reward, the
-termination and the truncation are written once:
+Both envs hold an :class:`EpisodeState` (floats in the single env, ``(N,)`` arrays and an
+``(N, d)`` plant state in the vector env) and the episode's :class:`EpisodeConstants`, and run
+one step the same way:
 
-* :func:`observe` -> the observation columns, the measurement vector and the true errors
-  (the reward and the metrics read the true state, the observation the noisy one);
-* :func:`outcome` -> ``(reward, terminated, truncated)``;
-* :func:`transition` -> both, for one step.
+1. :func:`actuate`: the action (or, with ``action_delay``, the previous one) times the nominal
+   torque limit, saturated at the true robot's limit, and the disturbance ``τ_d(t)``: the
+   torques the plant applies (docs/models.md, "Actuation");
+2. the plant advances its state with them (:meth:`Plant.advance_scalar
+   <nh_envs.dynamics.plant.Plant.advance_scalar>` on a tuple of floats, :meth:`Plant.advance
+   <nh_envs.dynamics.plant.Plant.advance>` on the ``(N, d)`` array);
+3. the env draws the measurement noise explicitly (:func:`draw_noise`, :func:`draw_noise_rows`:
+   nothing here draws from a generator) and :func:`transition` maps the new state's
+   :class:`Snapshot` and the noise to the observation columns, the measurement vector, the
+   true errors, the reward, the termination and the truncation (floats with ``m = math``,
+   ``(N,)`` arrays with ``m = numpy``): :func:`observe` then :func:`outcome`.
 
-The envs only assemble the columns into arrays, keep per-episode state and handle numerical
-failures and autoreset.
+The envs only assemble the columns into arrays and handle numerical failures and autoreset.
 
 Numerical failures (one contract for both envs). A step fails when the plant raises
 :data:`MATH_ERRORS` (the scalar path's ``math`` functions raise where numpy returns NaN or
@@ -20,26 +24,33 @@ inf), when the new state is not valid (:meth:`Plant.is_valid
 <nh_envs.dynamics.plant.Plant.is_valid>`: finite and within the physical bounds of
 :mod:`nh_envs.dynamics.bounds`), or when the observation or the measurement vector would not be
 finite in float32 (:func:`representable`). The episode then ends (terminated) with
-``info["numerical_failure"] = True``, reward 0 and the last valid observation.
+``info["numerical_failure"] = True``, reward 0 and the last valid observation. A start
+observation that is not finite in float32 is refused (:func:`refuse_start`).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from types import ModuleType
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, NoReturn
 
 import numpy as np
 
-from ..dynamics.bounds import FLOAT32_MAX
-from ..dynamics.rigid import body_velocity
+from ..dynamics.bounds import FLOAT32_MAX, StateBounds
+from ..dynamics.rigid import body_velocity, saturate, saturate_scalar
 from .config import EnvConfig
 from .tasks import Task, TaskOut, tracking_reward, wrap_angle
 
 __all__ = [
     "MATH_ERRORS",
+    "EpisodeState",
+    "EpisodeConstants",
     "Snapshot",
+    "actuate",
+    "draw_noise",
+    "draw_noise_rows",
+    "refuse_start",
     "observe_components",
     "observe",
     "outcome",
@@ -56,21 +67,99 @@ _FLOAT32_MAX_SQ = FLOAT32_MAX * FLOAT32_MAX
 Errors = tuple[Any, Any, Any]  # (ρ [m], heading error [rad], speed error [m/s])
 
 
+class EpisodeState(NamedTuple):
+    """What changes from step to step in an episode: floats in the single env; ``(N,)``
+    arrays, ``(N, 2)`` action and torque rows and an ``(N, d)`` plant state in the vector env.
+    """
+
+    t: Any  # time [s]
+    k: Any  # steps taken (int)
+    plant: Any  # the plant's state: a tuple of floats, or the (N, state_dim) array
+    mem: Any  # the task's memory (path following: the arclength [m]; unused otherwise)
+    prev_action: Any  # the last action (aR, aL), fractions of the nominal torque limit
+    torque: Any  # the applied (τR, τL) [N m] of the last step
+
+
+class EpisodeConstants(NamedTuple):
+    """What stays fixed during an episode (the vector env: during the batch's life)."""
+
+    task: Task  # the task the step core evaluates (its reference, path or target)
+    config: EnvConfig  # the env's validated kwargs
+    robot: Any  # the plant's true robot (RobotParams; in the vector env per-row fields allowed)
+    nominal_torque_limit: Any  # τ_max of the nominal robot: the action's unit [N m]
+    bounds: StateBounds  # the valid state's bounds (nh_envs.dynamics.bounds)
+    # t [s] -> (d_v [N], d_ω [N m]) (the vector env: (N,) times -> (N, 2)); None: no disturbance
+    disturbance: Callable[[Any], Any] | None
+    collision_terminates: bool  # whether a collision ends the episode
+
+
+def actuate(
+    consts: EpisodeConstants, state: EpisodeState, action: Any, m: ModuleType
+) -> tuple[Any, Any]:
+    """The torques and the disturbance the plant applies in the step from ``state``.
+
+    The applied action is ``action``, or with ``action_delay`` the previous one (zero at the
+    first step); the torque is that fraction of the *nominal* limit, saturated at the *true*
+    robot's ``±τ_max`` (the only saturation of the step); the disturbance is
+    ``τ_d(t)`` (:mod:`nh_envs.dynamics.disturbance`). ``m = math``: ``action`` a pair of floats,
+    returns two pairs; ``m = numpy``: ``(N, 2)`` rows, returns two ``(N, 2)`` arrays.
+    """
+    lim = consts.nominal_torque_limit
+    if m is math:
+        if consts.config.action_delay:
+            action = state.prev_action if state.k > 0 else (0.0, 0.0)
+        torque = saturate_scalar((action[0] * lim, action[1] * lim), consts.robot)
+        dist = consts.disturbance(state.t) if consts.disturbance is not None else (0.0, 0.0)
+        return torque, dist
+    if consts.config.action_delay:
+        action = np.where((state.k > 0)[:, None], state.prev_action, 0.0)
+    torque = saturate(action * lim, consts.robot)
+    dist = consts.disturbance(state.t) if consts.disturbance is not None else None
+    return torque, dist
+
+
+def draw_noise(rng: np.random.Generator) -> list[float]:
+    """One state's standard-normal measurement-noise draws ``(x, y, θ, ΩR, ΩL)``."""
+    return rng.normal(size=5).tolist()
+
+
+def draw_noise_rows(
+    rngs: Sequence[np.random.Generator], rows: Sequence[int] | None = None
+) -> list[np.ndarray]:
+    """:func:`draw_noise` per row, each from the row's own generator, as five ``(N,)``
+    columns; with ``rows``, only those rows draw (the others' columns are zero and their
+    generators untouched)."""
+    if rows is None:
+        draws = np.array([r.normal(size=5) for r in rngs])
+    else:
+        draws = np.zeros((len(rngs), 5))
+        for i in rows:
+            draws[i] = rngs[i].normal(size=5)
+    return [draws[:, j] for j in range(5)]
+
+
+def refuse_start(where: str) -> NoReturn:
+    """Refuse a start observation that float32 cannot hold (``where`` names it)."""
+    raise ValueError(
+        "the start observation is not finite in float32 (check the reference's "
+        f"parameters and the start state){where}"
+    )
+
+
 def observe_components(
     task: Task,
-    t: Any,
+    snap: Snapshot,
     pose: tuple[Any, Any, Any],
     meas: Sequence[Any],
-    wheel_angles: tuple[Any, Any],
-    torque: tuple[Any, Any],
-    mem: Any,
     m: ModuleType,
 ) -> tuple[TaskOut, list[Any]]:
-    """The task evaluation and the measurement vector (:mod:`nh_envs.sim.measurement` layout).
+    """The task evaluation and the measurement vector (:mod:`nh_envs.sim.measurement` layout)
+    of ``snap`` seen through ``pose`` and ``meas``.
 
     ``meas`` is the plant's ``(v, ω, ΩR, ΩL, slip_w, slip_R, slip_L)``, already noisy if the
     env adds noise; ``pose`` likewise.
     """
+    t, wheel_angles, torque, mem = snap.t, snap.wheel_angles, snap.torque, snap.mem
     x, y, th = pose
     out = task.evaluate(t, x, y, th, meas[0], meas[1], mem, m)
     ref = out.ref
@@ -112,28 +201,28 @@ class Snapshot(NamedTuple):
     wheel_angles: tuple[Any, Any]  # (φR, φL) [rad]
     torque: tuple[Any, Any]  # applied (τR, τL) [N m]
     mem: Any  # the task's per-episode memory (path following: the arclength)
-    noise: Sequence[Any] | None  # None, or the standard-normal draws (x, y, θ, ΩR, ΩL)
 
 
 def observe(
-    task: Task,
-    cfg: EnvConfig,
-    robot: Any,
+    consts: EpisodeConstants,
     snap: Snapshot,
+    noise: Sequence[Any] | None,
     obs_action: tuple[Any, Any],
     m: ModuleType,
 ) -> tuple[list[Any], list[Any], Errors]:
     """Observation columns, measurement vector and true errors of one state.
 
-    With ``snap.noise`` the measured pose and wheel speeds are perturbed by ``σ`` times the
-    draws, and the measured ``(v, ω)`` follow from the measured wheel speeds
+    With ``noise`` (the standard-normal draws ``(x, y, θ, ΩR, ΩL)`` of :func:`draw_noise`)
+    the measured pose and wheel speeds are perturbed by ``σ`` times the draws, and the
+    measured ``(v, ω)`` follow from the measured wheel speeds
     (:func:`~nh_envs.dynamics.rigid.body_velocity`); the errors that the reward and the
     metrics read stay those of the true state. ``obs_action`` is the previous action that the
     "task" observation ends with.
     """
-    t, pose, meas, angles, torque, mem, noise = snap
+    task, cfg = consts.task, consts.config
+    pose, meas = snap.pose, snap.meas
     if noise is None:
-        out, mvec = observe_components(task, t, pose, meas, angles, torque, mem, m)
+        out, mvec = observe_components(task, snap, pose, meas, m)
         errors = (out.reward_rho, out.head_err, out.dv)
     else:
         sp, sw = cfg.noise_pose, cfg.noise_wheel
@@ -144,77 +233,71 @@ def observe(
         )
         om_r = meas[2] + noise[3] * sw
         om_l = meas[3] + noise[4] * sw
-        v_m, w_m = body_velocity(om_r, om_l, robot)
+        v_m, w_m = body_velocity(om_r, om_l, consts.robot)
         meas_m = (v_m, w_m, om_r, om_l, *meas[4:])
-        out, mvec = observe_components(task, t, pose_m, meas_m, angles, torque, mem, m)
-        true = task.evaluate(t, *pose, meas[0], meas[1], mem.copy(), m)  # the reward's truth
+        out, mvec = observe_components(task, snap, pose_m, meas_m, m)
+        true = task.evaluate(snap.t, *pose, meas[0], meas[1], snap.mem.copy(), m)  # the truth
         errors = (true.reward_rho, true.head_err, true.dv)
     cols = [*out.obs, obs_action[0], obs_action[1]] if cfg.observation == "task" else mvec
     return cols, mvec, errors
 
 
 def outcome(
-    task: Task,
+    consts: EpisodeConstants,
     errors: Errors,
     action: tuple[Any, Any],
     prev_action: tuple[Any, Any],
     k: Any,
     mem: Any,
-    max_steps: int,
     collision: Any,
-    collision_terminates: bool,
+    *,
     m: ModuleType,
 ) -> tuple[Any, Any, Any]:
     """``(reward, terminated, truncated)`` after step ``k`` (components or ``(N,)`` arrays).
 
-    Terminated: the robot lost the reference (:meth:`Task.lost`) or, if collisions terminate,
-    touched something. Truncated: the time limit or the task's end (:meth:`Task.finished`),
-    unless terminated.
+    The reward is :func:`~nh_envs.sim.tasks.tracking_reward` of the true errors and the
+    action's change. Terminated: the robot lost the reference (:meth:`Task.lost`) or, if
+    collisions terminate, touched something. Truncated: the time limit or the task's end
+    (:meth:`Task.finished`), unless terminated.
     """
+    task = consts.task
     rho, e_h, dv = errors
     reward = tracking_reward(
         rho, e_h, action[0], action[1], prev_action[0], prev_action[1], task.weights, m, dv
     )
     lost = task.lost(rho)
-    done = k >= max_steps
+    done = k >= consts.config.max_steps
     if m is math:
-        terminated = bool(lost or (collision_terminates and collision))
+        terminated = bool(lost or (consts.collision_terminates and collision))
         truncated = bool((done or task.finished(mem, m)) and not terminated)
         return float(reward), terminated, truncated
-    if collision_terminates and collision is not None:
+    if consts.collision_terminates and collision is not None:
         lost = lost | collision
     truncated = (done | task.finished(mem, m)) & ~lost
     return reward, lost, truncated
 
 
 def transition(
-    task: Task,
-    cfg: EnvConfig,
-    robot: Any,
+    consts: EpisodeConstants,
     snap: Snapshot,
+    noise: Sequence[Any] | None,
     k: Any,
-    action: tuple[Any, Any],
-    prev_action: tuple[Any, Any],
-    obs_action: tuple[Any, Any],
+    actions: tuple[tuple[Any, Any], tuple[Any, Any]],
     collision: Any,
-    collision_terminates: bool,
+    *,
     m: ModuleType,
+    obs_action: tuple[Any, Any] | None = None,
 ) -> tuple[list[Any], Any, Any, Any, list[Any], Errors]:
     """One step after the plant: ``(obs columns, reward, terminated, truncated, measurement
-    vector, true errors)`` of the new state ``snap`` reached by step ``k`` with ``action``
-    (see :func:`observe` and :func:`outcome`)."""
-    cols, mvec, errors = observe(task, cfg, robot, snap, obs_action, m)
+    vector, true errors)`` of the new state ``snap`` (observed with ``noise``) reached by step
+    ``k``; ``actions`` is ``(this step's action, the previous one)``, and ``obs_action``
+    the action the observation ends with (by default this step's; the vector env passes
+    its rows' kept actions). See :func:`observe` and :func:`outcome`."""
+    action, prev_action = actions
+    obs_a = action if obs_action is None else obs_action
+    cols, mvec, errors = observe(consts, snap, noise, obs_a, m)
     reward, terminated, truncated = outcome(
-        task,
-        errors,
-        action,
-        prev_action,
-        k,
-        snap.mem,
-        cfg.max_steps,
-        collision,
-        collision_terminates,
-        m,
+        consts, errors, action, prev_action, k, snap.mem, collision, m=m
     )
     return cols, reward, terminated, truncated, mvec, errors
 
