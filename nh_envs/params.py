@@ -25,13 +25,15 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from .validation import real, real_fields
 
 __all__ = [
+    "Robot",
+    "ShaftFrictionParams",
     "RobotParams",
     "ROBOT_RANGES",
     "PRESETS",
@@ -195,6 +197,42 @@ def get_robot(robot: str | RobotParams) -> RobotParams:
                 "or pass a RobotParams"
             ) from None
     raise TypeError(f"robot must be a preset name or a RobotParams, got {type(robot).__name__}")
+
+
+class ShaftFrictionParams(Protocol):
+    """What the shaft friction reads of a robot (``τ_f = c_v Ω + c_c tanh(Ω/Ω_s)``)."""
+
+    @property
+    def viscous_friction(self) -> Any: ...  # c_v [N m s]
+    @property
+    def coulomb_friction(self) -> Any: ...  # c_c [N m]
+    @property
+    def coulomb_speed(self) -> Any: ...  # Ω_s [rad/s]
+
+
+class Robot(ShaftFrictionParams, Protocol):
+    """What the dynamics read of a robot: a :class:`RobotParams` (floats) or a
+    :class:`BatchedRobotParams` (``(N,)`` arrays, one robot per row). Units as in
+    :class:`RobotParams`."""
+
+    @property
+    def mass(self) -> Any: ...  # m [kg]
+    @property
+    def inertia(self) -> Any: ...  # I_G [kg m^2]
+    @property
+    def wheel_radius(self) -> Any: ...  # r [m]
+    @property
+    def half_track(self) -> Any: ...  # b [m]
+    @property
+    def torque_limit(self) -> Any: ...  # τ_max [N m]
+    @property
+    def wheel_inertia(self) -> Any: ...  # I_w [kg m^2]
+    @property
+    def com_offset(self) -> Any: ...  # a [m]
+    @property
+    def mass_eff(self) -> Any: ...  # M̄₁₁ [kg]
+    @property
+    def inertia_eff(self) -> Any: ...  # M̄₂₂ [kg m^2]
 
 
 @dataclass(frozen=True, slots=True)

@@ -234,7 +234,7 @@ def test_reward_keeps_paying_below_a_centimetre():
     from nh_envs.sim.tasks import RewardWeights, tracking_reward
 
     w = RewardWeights()
-    r = [tracking_reward(d, 0.0, 0.0, 0.0, 0.0, 0.0, w, math) for d in (0.01, 0.003, 0.001)]
+    r = [tracking_reward(d, 0.0, (0.0, 0.0), (0.0, 0.0), w, math) for d in (0.01, 0.003, 0.001)]
     assert r[1] - r[0] > 0.04 and r[2] - r[1] > 0.01
 
 

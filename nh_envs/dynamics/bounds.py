@@ -32,6 +32,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..params import Robot
+
 __all__ = [
     "POSITION_BOUND",
     "NOMINAL_TOP_SPEED",
@@ -100,7 +102,7 @@ def _limit_row_of_floats(bounds: StateBounds, kinds: tuple[str, ...]) -> np.ndar
     return row
 
 
-def top_speed(robot: Any) -> Any:
+def top_speed(robot: Robot) -> Any:
     """``min(r τ_max / c_v, NOMINAL_TOP_SPEED)`` [m/s], the nominal top speed when ``c_v = 0``
     (a ``RobotParams``, or ``BatchedRobotParams`` for one value per row)."""
     cv = robot.viscous_friction
@@ -113,7 +115,7 @@ def top_speed(robot: Any) -> Any:
     return NOMINAL_TOP_SPEED
 
 
-def state_bounds(robot: Any) -> StateBounds:
+def state_bounds(robot: Robot) -> StateBounds:
     """The :class:`StateBounds` of a robot (module docstring)."""
     speed = SPEED_FACTOR * top_speed(robot)
     return StateBounds(
@@ -131,7 +133,7 @@ HEADING_BOUND = 1e6
 def check_start(
     pose: tuple[float, float, float],
     velocity: tuple[float, float],
-    robot: Any,
+    robot: Robot,
     *,
     pose_name: str = "pose",
     velocity_name: str = "velocity",

@@ -56,6 +56,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..params import Robot
 from ..validation import integer
 from . import rigid
 from .bounds import StateBounds, limit_row, state_bounds
@@ -65,6 +66,9 @@ __all__ = [
     "MAX_SUBSTEPS",
     "Events",
     "ScalarEvents",
+    "ScalarState",
+    "ScalarStep",
+    "Pair",
     "Plant",
     "measured",
     "RigidPlant",
@@ -77,6 +81,9 @@ __all__ = [
 Events = Mapping[str, np.ndarray]
 #: a scalar step's events: name -> bool
 ScalarEvents = Mapping[str, bool]
+ScalarState = tuple[float, ...]  # one env's plant state, as floats
+Pair = tuple[float, float]  # a wheel pair (τR, τL) [N m] or a body pair (d_v [N], d_ω [N m])
+ScalarStep = tuple[ScalarState, ScalarEvents]  # the new state and the step's events
 #: the events of a plant that has none: one shared, read-only empty mapping
 NO_EVENTS: Mapping[str, Any] = MappingProxyType({})
 #: the most substeps per control period ``n_substeps=`` accepts (a step's cost is linear in it)
@@ -127,19 +134,24 @@ class Plant(ABC):
         self.config = {**self.options, **options}
 
     @abstractmethod
-    def n_substeps(self, robot: Any) -> int:
+    def n_substeps(self, robot: Robot) -> int:
         """Substeps per control period: :attr:`fixed_substeps` if set, else the plant's policy."""
 
     # -- batched API --------------------------------------------------------------
     @abstractmethod
     def initial_state(
-        self, pose: np.ndarray, velocity: np.ndarray, robot: Any
+        self, pose: np.ndarray, velocity: np.ndarray, robot: Robot
     ) -> tuple[np.ndarray, Events]:
         """State rows from poses ``(N, 3)`` and body velocities ``(N, 2)`` = (v, ω), and the
         events of the start (each row on its own: no dependence on a bigger batch)."""
 
     def step(
-        self, state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, robot: Any, dt: float
+        self,
+        state: np.ndarray,
+        torque: np.ndarray,
+        disturbance: np.ndarray,
+        robot: Robot,
+        dt: float,
     ) -> tuple[np.ndarray, Events]:
         """Advance ``(N, state_dim)`` by ``dt`` with torques ``(N, 2)`` (saturated here) and
         disturbances ``(N, 2)`` held; returns the new state and the step's events."""
@@ -147,7 +159,7 @@ class Plant(ABC):
         return self.advance(state, tau, disturbance, robot, dt)
 
     def advance(
-        self, state: np.ndarray, tau: np.ndarray, disturbance: np.ndarray, robot: Any, dt: float
+        self, state: np.ndarray, tau: np.ndarray, disturbance: np.ndarray, robot: Robot, dt: float
     ) -> tuple[np.ndarray, Events]:
         """:meth:`step` with the torques ``tau`` already saturated (the envs' step core
         saturates them once, :func:`nh_envs.sim.step.actuate`)."""
@@ -161,14 +173,14 @@ class Plant(ABC):
         state: np.ndarray,
         tau: np.ndarray,
         disturbance: np.ndarray,
-        robot: Any,
+        robot: Robot,
         dt: float,
         n_sub: int,
     ) -> tuple[np.ndarray, Events]:
         """:meth:`step` with the torques already saturated, in ``n_sub`` substeps."""
 
     @abstractmethod
-    def observe(self, state: np.ndarray, robot: Any) -> dict[str, np.ndarray]:
+    def observe(self, state: np.ndarray, robot: Robot) -> dict[str, np.ndarray]:
         """Measured quantities: ``velocity (N,2)`` = (v, ω) of P0, ``wheel_speeds (N,2)``,
         ``slip (N,3)`` = (w, sR, sL) slip velocities [m/s] (zero on the rigid plant)."""
 
@@ -177,7 +189,7 @@ class Plant(ABC):
         return np.all(np.isfinite(state), axis=-1)
 
     def is_valid(
-        self, state: np.ndarray, robot: Any, bounds: StateBounds | None = None
+        self, state: np.ndarray, robot: Robot, bounds: StateBounds | None = None
     ) -> np.ndarray:
         """Rows of ``(N, state_dim)`` that are finite and within ``bounds`` (by default
         :func:`~nh_envs.dynamics.bounds.state_bounds` of ``robot``): a numerical failure ends
@@ -205,7 +217,7 @@ class Plant(ABC):
         s: tuple[float, ...],
         torque: tuple[float, float],
         disturbance: tuple[float, float],
-        robot: Any,
+        robot: Robot,
         dt: float,
     ) -> tuple[tuple[float, ...], ScalarEvents]:
         """One env's :meth:`step` on a tuple of floats (``robot`` a ``RobotParams``)."""
@@ -216,29 +228,20 @@ class Plant(ABC):
         s: tuple[float, ...],
         tau: tuple[float, float],
         disturbance: tuple[float, float],
-        robot: Any,
+        robot: Robot,
         dt: float,
     ) -> tuple[tuple[float, ...], ScalarEvents]:
         """:meth:`step_scalar` with the torques ``tau`` already saturated (the single env's
         step core saturates them once, :func:`nh_envs.sim.step.actuate`)."""
-        return self._advance_scalar(
-            s, tau[0], tau[1], disturbance, robot, dt, self.n_substeps(robot)
-        )
+        return self._advance_scalar(s, tau, disturbance, robot, dt, self.n_substeps(robot))
 
     def _advance_scalar(
-        self,
-        s: tuple[float, ...],
-        tau_r: float,
-        tau_l: float,
-        disturbance: tuple[float, float],
-        robot: Any,
-        dt: float,
-        n_sub: int,
-    ) -> tuple[tuple[float, ...], ScalarEvents]:
+        self, s: ScalarState, tau: Pair, disturbance: Pair, robot: Robot, dt: float, n_sub: int
+    ) -> ScalarStep:
         """:meth:`step_scalar` with the torques saturated. Default: :meth:`_advance`, N = 1."""
         out, events = self._advance(
             np.array([s], dtype=float),
-            np.array([[tau_r, tau_l]], dtype=float),
+            np.array([tau], dtype=float),
             np.array([disturbance], dtype=float),
             robot,
             dt,
@@ -247,12 +250,12 @@ class Plant(ABC):
         flags = {k: bool(v[0]) for k, v in events.items()} if events else NO_EVENTS
         return tuple(float(c) for c in out[0]), flags
 
-    def observe_scalar(self, s: tuple[float, ...], robot: Any) -> tuple[float, ...]:
+    def observe_scalar(self, s: tuple[float, ...], robot: Robot) -> tuple[float, ...]:
         """``(v, ω, ΩR, ΩL, slip_w, slip_R, slip_L)`` for one state tuple."""
         obs = self.observe(np.array([s]), robot)
         return (*obs["velocity"][0], *obs["wheel_speeds"][0], *obs["slip"][0])
 
-    def is_valid_scalar(self, s: tuple[float, ...], robot: Any, bounds: StateBounds) -> bool:
+    def is_valid_scalar(self, s: tuple[float, ...], robot: Robot, bounds: StateBounds) -> bool:
         """:meth:`is_valid` for one state tuple (``bounds``: the robot's, computed once per
         episode). Default: the same rule on :meth:`observe_scalar`."""
         if not all(map(math.isfinite, s)):
@@ -285,7 +288,7 @@ class RigidPlant(Plant):
     # (x, y, θ, φR, φL, v, ω): the wheel speeds follow from v, ω and are bounded with them
     state_kinds = ("position", "position", "angle", "angle", "angle", "speed", "yaw_rate")
 
-    def n_substeps(self, robot: Any) -> int:
+    def n_substeps(self, robot: Robot) -> int:
         if self.fixed_substeps is not None:
             return self.fixed_substeps
         cc = robot.coulomb_friction
@@ -293,7 +296,7 @@ class RigidPlant(Plant):
         return 8 if coulomb else 1
 
     def initial_state(
-        self, pose: np.ndarray, velocity: np.ndarray, robot: Any
+        self, pose: np.ndarray, velocity: np.ndarray, robot: Robot
     ) -> tuple[np.ndarray, Events]:
         return rigid.initial_state(pose, velocity), NO_EVENTS
 
@@ -302,38 +305,31 @@ class RigidPlant(Plant):
         state: np.ndarray,
         tau: np.ndarray,
         disturbance: np.ndarray,
-        robot: Any,
+        robot: Robot,
         dt: float,
         n_sub: int,
     ) -> tuple[np.ndarray, Events]:
         return rigid.advance(state, tau, robot, dt, n_sub, disturbance), NO_EVENTS
 
-    def observe(self, state: np.ndarray, robot: Any) -> dict[str, np.ndarray]:
+    def observe(self, state: np.ndarray, robot: Robot) -> dict[str, np.ndarray]:
         v, w = state[:, rigid.V], state[:, rigid.W]
         om_r, om_l = rigid.wheel_speeds(v, w, robot)
         return measured(v, w, om_r, om_l, np.zeros((state.shape[0], 3)))
 
     def _advance_scalar(
-        self,
-        s: tuple[float, ...],
-        tau_r: float,
-        tau_l: float,
-        disturbance: tuple[float, float],
-        robot: Any,
-        dt: float,
-        n_sub: int,
-    ) -> tuple[tuple[float, ...], ScalarEvents]:
+        self, s: ScalarState, tau: Pair, disturbance: Pair, robot: Robot, dt: float, n_sub: int
+    ) -> ScalarStep:
         out = rigid.step_components(
-            s, tau_r, tau_l, disturbance[0], disturbance[1], robot, dt, n_sub, math
+            s, tau[0], tau[1], disturbance[0], disturbance[1], robot, dt, n_sub, math
         )
         return out, NO_EVENTS
 
-    def observe_scalar(self, s: tuple[float, ...], robot: Any) -> tuple[float, ...]:
+    def observe_scalar(self, s: tuple[float, ...], robot: Robot) -> tuple[float, ...]:
         v, w = s[rigid.V], s[rigid.W]
         om_r, om_l = rigid.wheel_speeds(v, w, robot)
         return (v, w, om_r, om_l, 0.0, 0.0, 0.0)
 
-    def is_valid_scalar(self, s: tuple[float, ...], robot: Any, bounds: StateBounds) -> bool:
+    def is_valid_scalar(self, s: tuple[float, ...], robot: Robot, bounds: StateBounds) -> bool:
         # abs(nan) <= bound is False: the comparisons also reject NaN and inf
         x, y, th, phr, phl, v, w = s
         pos = bounds.position

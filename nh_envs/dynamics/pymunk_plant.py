@@ -113,11 +113,12 @@ try:  # the C functions pymunk wraps: 3x faster per substep than its attribute p
 except ImportError:  # pragma: no cover - a pymunk without the private module: public API
     _lib = None
 
+from ..params import Robot
 from ..validation import positive
 from . import rigid
 from .flexible import FlexibleParams
 from .obstacles import DEFAULT_ARENA, Obstacle, footprint_size, parse_arena, parse_obstacles
-from .plant import Events, Plant, ScalarEvents, measured
+from .plant import Events, Pair, Plant, ScalarState, ScalarStep, measured
 from .tyre import Row, contact_impulse, row_params
 
 __all__ = [
@@ -276,7 +277,7 @@ class PymunkPlant(Plant):
         self._scratch: _World | None = None
         self._robot_cache: tuple[Any, Any] = (None, None)
 
-    def n_substeps(self, robot: Any) -> int:
+    def n_substeps(self, robot: Robot) -> int:
         """``fixed_substeps``, or :data:`DEFAULT_SUBSTEPS` (for every robot)."""
         return DEFAULT_SUBSTEPS if self.fixed_substeps is None else self.fixed_substeps
 
@@ -291,7 +292,7 @@ class PymunkPlant(Plant):
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
 
-    def _params(self, robot: Any, i: int) -> Row:
+    def _params(self, robot: Robot, i: int) -> Row:
         if robot is self._robot_cache[0] and not isinstance(robot.mass, np.ndarray):
             return self._robot_cache[1]
         p = row_params(robot, i)
@@ -311,7 +312,7 @@ class PymunkPlant(Plant):
 
     # -- plant API ------------------------------------------------------------------------
     def initial_state(
-        self, pose: np.ndarray, velocity: np.ndarray, robot: Any
+        self, pose: np.ndarray, velocity: np.ndarray, robot: Robot
     ) -> tuple[np.ndarray, Events]:
         """State rows and ``{"collision": (N,) bool}``: the start poses that overlap a wall or
         an obstacle (each row tested in the scratch world, whatever its index)."""
@@ -419,7 +420,7 @@ class PymunkPlant(Plant):
         state: np.ndarray,
         tau: np.ndarray,
         disturbance: np.ndarray,
-        robot: Any,
+        robot: Robot,
         dt: float,
         n_sub: int,
     ) -> tuple[np.ndarray, Events]:
@@ -442,28 +443,21 @@ class PymunkPlant(Plant):
             out[i] = row
         return out, {"collision": flags}
 
-    def observe(self, state: np.ndarray, robot: Any) -> dict[str, np.ndarray]:
+    def observe(self, state: np.ndarray, robot: Robot) -> dict[str, np.ndarray]:
         u, w, om = state[:, U], state[:, WLAT], state[:, OM]
         om_r, om_l = rigid.wheel_speeds(u, om, robot)
         z = np.zeros_like(u)
         return measured(u, om, om_r, om_l, np.stack([w, z, z], axis=-1))
 
     def _advance_scalar(
-        self,
-        s: tuple[float, ...],
-        tau_r: float,
-        tau_l: float,
-        disturbance: tuple[float, float],
-        robot: Any,
-        dt: float,
-        n_sub: int,
-    ) -> tuple[tuple[float, ...], ScalarEvents]:
+        self, s: ScalarState, tau: Pair, disturbance: Pair, robot: Robot, dt: float, n_sub: int
+    ) -> ScalarStep:
         p = self._params(robot, 0)
         d_v, d_w = disturbance
-        out, touched = self._step_row(0, s, tau_r, tau_l, d_v, d_w, p, dt, n_sub)
+        out, touched = self._step_row(0, s, tau[0], tau[1], d_v, d_w, p, dt, n_sub)
         return out, {"collision": touched}
 
-    def observe_scalar(self, s: tuple[float, ...], robot: Any) -> tuple[float, ...]:
+    def observe_scalar(self, s: tuple[float, ...], robot: Robot) -> tuple[float, ...]:
         u, om = s[U], s[OM]
         om_r, om_l = rigid.wheel_speeds(u, om, robot)
         return (u, om, om_r, om_l, s[WLAT], 0.0, 0.0)

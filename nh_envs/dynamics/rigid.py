@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from ..params import Robot, ShaftFrictionParams
 from .integrators import rk4_substeps
 
 __all__ = [
@@ -60,14 +61,14 @@ STATE_DIM = 7
 X, Y, TH, PHR, PHL, V, W = range(7)
 
 
-def wheel_speeds(v: Any, w: Any, p: Any) -> tuple[Any, Any]:
+def wheel_speeds(v: Any, w: Any, p: Robot) -> tuple[Any, Any]:
     """ΩR = (v + bω)/r, ΩL = (v − bω)/r  [rad/s]: no-slip rolling (docs/models.md, "Rigid
     model")."""
     bw, r = p.half_track * w, p.wheel_radius
     return (v + bw) / r, (v - bw) / r
 
 
-def body_velocity(om_r: Any, om_l: Any, p: Any) -> tuple[Any, Any]:
+def body_velocity(om_r: Any, om_l: Any, p: Robot) -> tuple[Any, Any]:
     """Inverse of :func:`wheel_speeds`: v = r (ΩR + ΩL)/2, ω = r (ΩR − ΩL)/(2b)."""
     return (
         0.5 * p.wheel_radius * (om_r + om_l),
@@ -75,7 +76,7 @@ def body_velocity(om_r: Any, om_l: Any, p: Any) -> tuple[Any, Any]:
     )
 
 
-def shaft_friction(om: Any, p: Any, m: ModuleType = np) -> Any:
+def shaft_friction(om: Any, p: ShaftFrictionParams, m: ModuleType = np) -> Any:
     """τ_f,i = c_v Ω_i + c_c tanh(Ω_i / Ω_s) [N m]: the per-wheel shaft friction
     (docs/models.md, "Rigid model").
 
@@ -87,7 +88,7 @@ def shaft_friction(om: Any, p: Any, m: ModuleType = np) -> Any:
     return cv * om + cc * m.tanh(om / p.coulomb_speed)
 
 
-def shaft_friction_slope(om: Any, p: Any, m: ModuleType = np) -> Any:
+def shaft_friction_slope(om: Any, p: ShaftFrictionParams, m: ModuleType = np) -> Any:
     """∂τ_f,i/∂Ω_i = c_v + c_c (1 − tanh²(Ω_i/Ω_s)) / Ω_s [N m s] (≥ 0): the slope of
     :func:`shaft_friction`, for a linearly implicit friction term. A scalar ``c_c`` that is
     exactly zero skips the Coulomb term."""
@@ -98,7 +99,7 @@ def shaft_friction_slope(om: Any, p: Any, m: ModuleType = np) -> Any:
     return cv + cc * (1.0 - th * th) / p.coulomb_speed
 
 
-def saturate(tau: Any, p: Any) -> Any:
+def saturate(tau: Any, p: Robot) -> Any:
     """Clip each wheel torque to ``±torque_limit`` (arrays; broadcast over rows).
 
     ``np.clip``'s own definition, ``minimum(maximum(τ, −lim), lim)``, without its Python-level
@@ -112,14 +113,14 @@ def saturate(tau: Any, p: Any) -> Any:
     return np.minimum(np.maximum(tau, -lim), lim)
 
 
-def saturate_scalar(torque: tuple[float, float], p: Any) -> tuple[float, float]:
+def saturate_scalar(torque: tuple[float, float], p: Robot) -> tuple[float, float]:
     """:func:`saturate` for one robot's ``(τR, τL)`` floats (the single env's fast path)."""
     lim = p.torque_limit
     return min(max(torque[0], -lim), lim), min(max(torque[1], -lim), lim)
 
 
 def generalized_force(
-    tau_r: Any, tau_l: Any, om_r: Any, om_l: Any, d_v: Any, d_w: Any, p: Any, m: ModuleType = np
+    tau_r: Any, tau_l: Any, om_r: Any, om_l: Any, d_v: Any, d_w: Any, p: Robot, m: ModuleType = np
 ) -> tuple[Any, Any]:
     """Q = B̄ (τ − τ_f(Ω)) + τ_d: (force along the heading [N], yaw moment [N m])."""
     net_r = tau_r - shaft_friction(om_r, p, m)
@@ -130,7 +131,7 @@ def generalized_force(
 
 
 def accelerations(
-    v: Any, w: Any, tau_r: Any, tau_l: Any, d_v: Any, d_w: Any, p: Any, m: ModuleType = np
+    v: Any, w: Any, tau_r: Any, tau_l: Any, d_v: Any, d_w: Any, p: Robot, m: ModuleType = np
 ) -> tuple[Any, Any]:
     """ν̇ = M̄⁻¹ (B̄ τ + τ_d − C(ν) ν − F(ν)) (Fierro & Lewis (1997), eq. (11), written
     out in docs/models.md "Rigid model")::
@@ -151,7 +152,7 @@ def _accelerations(
     tau_l: Any,
     d_v: Any,
     d_w: Any,
-    p: Any,
+    p: Robot,
     m: ModuleType,
 ) -> tuple[Any, Any]:
     """:func:`accelerations` with the wheel speeds already known (the hot path)."""
@@ -172,7 +173,7 @@ def derivatives(
     tau_l: Any,
     d_v: Any,
     d_w: Any,
-    p: Any,
+    p: Robot,
     m: ModuleType = np,
 ) -> tuple[Any, ...]:
     """ṡ for the state components ``(x, y, θ, φR, φL, v, ω)``."""
@@ -182,7 +183,7 @@ def derivatives(
 
 
 def inverse_dynamics(
-    v: Any, w: Any, vd: Any, wd: Any, p: Any, d_v: Any = 0.0, d_w: Any = 0.0, m: ModuleType = np
+    v: Any, w: Any, vd: Any, wd: Any, p: Robot, d_v: Any = 0.0, d_w: Any = 0.0, m: ModuleType = np
 ) -> tuple[Any, Any]:
     """τ = B̄⁻¹ [M̄ ν̇ + C(ν) ν + F(ν) − τ_d]: the torques that give the accelerations ν̇.
 
@@ -197,12 +198,12 @@ def inverse_dynamics(
     return net_r + shaft_friction(om_r, p, m), net_l + shaft_friction(om_l, p, m)
 
 
-def kinetic_energy(v: Any, w: Any, p: Any) -> Any:
+def kinetic_energy(v: Any, w: Any, p: Robot) -> Any:
     """½ νᵀ M̄ ν [J] (conserved with τ = 0 and no friction, since C is skew)."""
     return 0.5 * (p.mass_eff * v * v + p.inertia_eff * w * w)
 
 
-def rhs(state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, p: Any) -> np.ndarray:
+def rhs(state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, p: Robot) -> np.ndarray:
     """Batched ``ṡ = f(s, τ, τ_d)`` on arrays ``(N, 7), (N, 2), (N, 2) -> (N, 7)``."""
     x, y, th, phr, phl, v, w = state.T
     out = derivatives(
@@ -229,7 +230,7 @@ def step_components(
     tau_l: Any,
     d_v: Any,
     d_w: Any,
-    p: Any,
+    p: Robot,
     dt: float,
     n_sub: int,
     m: ModuleType = np,
@@ -244,7 +245,7 @@ def step_components(
 def advance(
     state: np.ndarray,
     tau: np.ndarray,
-    p: Any,
+    p: Robot,
     dt: float,
     n_sub: int,
     disturbance: np.ndarray | None = None,
@@ -272,7 +273,7 @@ def _stacked_derivatives(s: np.ndarray, *args: Any) -> tuple[np.ndarray]:
 def step(
     state: np.ndarray,
     torque: np.ndarray,
-    p: Any,
+    p: Robot,
     dt: float,
     n_sub: int = 2,
     disturbance: np.ndarray | None = None,
@@ -292,7 +293,7 @@ def initial_state(pose: np.ndarray, velocity: np.ndarray) -> np.ndarray:
 
 
 # -- used by the controllers ------------------------------------------------------------------
-def wheel_torques(q_v: Any, q_w: Any, p: Any) -> tuple[Any, Any]:
+def wheel_torques(q_v: Any, q_w: Any, p: Robot) -> tuple[Any, Any]:
     """τ = B̄⁻¹ Q: the wheel torques [N m] that produce the generalised force ``Q = (q_v, q_ω)``
     [N, N m], with ``B̄⁻¹ = (r/2) [[1, 1/b], [1, −1/b]]`` (Fierro & Lewis (1997), eq. (12)).
 
@@ -302,7 +303,7 @@ def wheel_torques(q_v: Any, q_w: Any, p: Any) -> tuple[Any, Any]:
     return half_r * (q_v + q_w / p.half_track), half_r * (q_v - q_w / p.half_track)
 
 
-def wheel_space_inertia(p: Any) -> Any:
+def wheel_space_inertia(p: Robot) -> Any:
     """Diagonal of the wheel-space inertia ``J = B̄⁻¹ M̄ B̄⁻ᵀ`` [kg m²].
 
     With ``Ω = B̄ᵀ ν`` (no-slip rolling, ``B̄ᵀ = (1/r) [[1, b], [1, −b]]``) the reduced dynamics

@@ -20,10 +20,10 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
+from ..params import Robot
 from . import rigid
 
 __all__ = ["Row", "ROW_FIELDS", "row_params", "contact_impulse"]
@@ -120,7 +120,7 @@ def _along(
     return sd * c11 + cd * c12, sd * c12 + cd * c22, sd * c13 + cd * c23
 
 
-def row_params(robot: Any, i: int) -> Row:
+def row_params(robot: Robot, i: int) -> Row:
     def get(name: str) -> float:
         v = getattr(robot, name)
         return float(v[i]) if isinstance(v, np.ndarray) and v.ndim else float(v)

@@ -39,6 +39,7 @@ import numpy as np
 
 from ..dynamics.bounds import FLOAT32_MAX, StateBounds
 from ..dynamics.rigid import body_velocity, saturate, saturate_scalar
+from ..params import Robot
 from .config import EnvConfig
 from .tasks import Task, TaskOut, tracking_reward, wrap_angle
 
@@ -85,7 +86,7 @@ class EpisodeConstants(NamedTuple):
 
     task: Task  # the task the step core evaluates (its reference, path or target)
     config: EnvConfig  # the env's validated kwargs
-    robot: Any  # the plant's true robot (RobotParams; in the vector env per-row fields allowed)
+    robot: Robot  # the plant's true robot (RobotParams; in the vector env per-row fields allowed)
     nominal_torque_limit: Any  # τ_max of the nominal robot: the action's unit [N m]
     bounds: StateBounds  # the valid state's bounds (nh_envs.dynamics.bounds)
     # t [s] -> (d_v [N], d_ω [N m]) (the vector env: (N,) times -> (N, 2)); None: no disturbance
@@ -161,7 +162,7 @@ def observe_components(
     """
     t, wheel_angles, torque, mem = snap.t, snap.wheel_angles, snap.torque, snap.mem
     x, y, th = pose
-    out = task.evaluate(t, x, y, th, meas[0], meas[1], mem, m)
+    out = task.evaluate(t, pose, meas, mem, m)
     ref = out.ref
     measurement = [
         t,
@@ -236,7 +237,7 @@ def observe(
         v_m, w_m = body_velocity(om_r, om_l, consts.robot)
         meas_m = (v_m, w_m, om_r, om_l, *meas[4:])
         out, mvec = observe_components(task, snap, pose_m, meas_m, m)
-        true = task.evaluate(snap.t, *pose, meas[0], meas[1], snap.mem.copy(), m)  # the truth
+        true = task.evaluate(snap.t, pose, meas, snap.mem.copy(), m)  # the reward's truth
         errors = (true.reward_rho, true.head_err, true.dv)
     cols = [*out.obs, obs_action[0], obs_action[1]] if cfg.observation == "task" else mvec
     return cols, mvec, errors
@@ -262,9 +263,7 @@ def outcome(
     """
     task = consts.task
     rho, e_h, dv = errors
-    reward = tracking_reward(
-        rho, e_h, action[0], action[1], prev_action[0], prev_action[1], task.weights, m, dv
-    )
+    reward = tracking_reward(rho, e_h, action, prev_action, task.weights, m, dv)
     lost = task.lost(rho)
     done = k >= consts.config.max_steps
     if m is math:

@@ -35,6 +35,7 @@ circling near the start lose the reference, which moves on: they score well belo
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from types import ModuleType
 from typing import Any
@@ -121,15 +122,17 @@ class RewardWeights:
 def tracking_reward(
     rho: Any,
     e_h: Any,
-    a_r: Any,
-    a_l: Any,
-    pa_r: Any,
-    pa_l: Any,
-    w: RewardWeights,
+    action: Sequence[Any],
+    prev_action: Sequence[Any],
+    weights: RewardWeights,
     m: ModuleType = np,
     dv: Any = 0.0,
 ) -> Any:
-    """The shaped, bounded reward of the module docstring."""
+    """The shaped, bounded reward of the module docstring, of the distance ``rho`` [m], the
+    heading error ``e_h`` [rad], the action ``(aR, aL)`` and the previous one, and the speed
+    error ``dv`` [m/s] (path following)."""
+    w = weights
+    a_r, a_l = action[0], action[1]
     r = (
         w.gauss * m.exp(-((rho / w.sigma) ** 2))
         + w.sharp * m.exp(-rho / w.sharp_scale)
@@ -137,7 +140,7 @@ def tracking_reward(
     )
     if w.speed:
         r = r + w.speed * m.exp(-((dv / w.sigma_speed) ** 2))
-    da_r, da_l = a_r - pa_r, a_l - pa_l
+    da_r, da_l = a_r - prev_action[0], a_l - prev_action[1]
     return r - 0.5 * w.effort * (a_r * a_r + a_l * a_l) - 0.5 * w.rate * (da_r * da_r + da_l * da_l)
 
 
@@ -176,8 +179,11 @@ class Task:
         return []
 
     def evaluate(
-        self, t: Any, x: Any, y: Any, th: Any, v: Any, w: Any, mem: Any, m: ModuleType
+        self, t: Any, pose: Sequence[Any], velocity: Sequence[Any], mem: Any, m: ModuleType
     ) -> TaskOut:
+        """The task at time ``t`` [s] of a robot at ``pose = (x, y, θ)`` moving at
+        ``velocity = (v, ω, ...)`` (the body velocity first): its reference sample, errors,
+        observation and reward distance. ``mem`` is the episode's memory (updated in place)."""
         raise NotImplementedError
 
     def lost(self, rho: Any) -> Any:
@@ -217,13 +223,15 @@ class TrackingTask(Task):
         return float(r.x), float(r.y), float(r.theta)
 
     def evaluate(
-        self, t: Any, x: Any, y: Any, th: Any, v: Any, w: Any, mem: Any, m: ModuleType
+        self, t: Any, pose: Sequence[Any], velocity: Sequence[Any], mem: Any, m: ModuleType
     ) -> TaskOut:
+        x, y, th = pose
+        v, omega = velocity[0], velocity[1]
         ref = self.reference.sample(t, m)
         c, s = m.cos(th), m.sin(th)
         e1, e2 = rotate_to_body(ref.x - x, ref.y - y, c, s)  # tracking_errors, cos/sin shared
         e3 = wrap_angle(ref.theta - th, m)
-        obs = [e1, e2, m.sin(e3), m.cos(e3), v, w, ref.v, ref.omega, ref.dv, ref.domega]
+        obs = [e1, e2, m.sin(e3), m.cos(e3), v, omega, ref.v, ref.omega, ref.dv, ref.domega]
         for h in LOOKAHEAD_TIMES:
             px, py = self.reference.position(t + h, m)
             bx, by = rotate_to_body(px - x, py - y, c, s)
@@ -247,12 +255,14 @@ class ParkingTask(Task):
         return float(self.target.x), float(self.target.y), float(self.target.theta)
 
     def evaluate(
-        self, t: Any, x: Any, y: Any, th: Any, v: Any, w: Any, mem: Any, m: ModuleType
+        self, t: Any, pose: Sequence[Any], velocity: Sequence[Any], mem: Any, m: ModuleType
     ) -> TaskOut:
+        x, y, th = pose
+        v, omega = velocity[0], velocity[1]
         ref = self.target.sample(t, m)
         e1, e2, e3 = tracking_errors(x, y, th, ref.x, ref.y, ref.theta, m)
         dist = m.sqrt(e1 * e1 + e2 * e2)
-        obs = [e1, e2, m.sin(e3), m.cos(e3), v, w]
+        obs = [e1, e2, m.sin(e3), m.cos(e3), v, omega]
         return TaskOut(ref, [], obs, dist, e3, dist, 0.0)
 
 
@@ -312,8 +322,10 @@ class PathFollowingTask(Task):
         return self.v0 + self.ramp * t, self.ramp + 0.0 * t
 
     def evaluate(
-        self, t: Any, x: Any, y: Any, th: Any, v: Any, w: Any, mem: Any, m: ModuleType
+        self, t: Any, pose: Sequence[Any], velocity: Sequence[Any], mem: Any, m: ModuleType
     ) -> TaskOut:
+        x, y, th = pose
+        v, omega = velocity[0], velocity[1]
         if m is math:
             p = self.path.project(x, y, mem[0])
             mem[0] = p.s
@@ -333,7 +345,7 @@ class PathFollowingTask(Task):
             domega=p.dkappa_ds * vs * vs + p.kappa * dvs,
             ddomega=0.0 * vs,
         )
-        obs = [d, m.sin(alpha), m.cos(alpha), p.kappa, v, w, vs, dvs]
+        obs = [d, m.sin(alpha), m.cos(alpha), p.kappa, v, omega, vs, dvs]
         for h in LOOKAHEAD_TIMES:
             q = self.path.sample_s(s + vs * h, m)
             bx, by = to_body_frame(q.x - x, q.y - y, th, m)

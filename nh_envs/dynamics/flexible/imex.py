@@ -68,6 +68,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from ...params import Robot
 from .. import rigid
 from .model import (
     D0,
@@ -89,7 +90,7 @@ def _substep(
     tau_l: Any,
     d_v: Any,
     d_w: Any,
-    p: Any,
+    p: Robot,
     fp: FlexibleParams,
     h: float,
     m: ModuleType,
@@ -294,7 +295,7 @@ def step_components(
     tau_l: Any,
     d_v: Any,
     d_w: Any,
-    p: Any,
+    p: Robot,
     fp: FlexibleParams,
     dt: float,
     n_sub: int,
@@ -313,7 +314,7 @@ def step_components(
 def advance(
     state: np.ndarray,
     tau: np.ndarray,
-    p: Any,
+    p: Robot,
     fp: FlexibleParams,
     dt: float,
     n_sub: int,
@@ -328,7 +329,7 @@ def advance(
 def step(
     state: np.ndarray,
     torque: np.ndarray,
-    p: Any,
+    p: Robot,
     fp: FlexibleParams,
     dt: float,
     n_sub: int = 2,

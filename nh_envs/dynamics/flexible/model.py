@@ -58,6 +58,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from ...params import Robot
 from ...validation import real
 from .. import rigid
 
@@ -164,13 +165,13 @@ def _clip(x: Any, lo: Any, hi: Any, m: ModuleType) -> Any:
     return np.minimum(np.maximum(x, lo), hi)
 
 
-def massless_indicator(p: Any) -> Any:
+def massless_indicator(p: Robot) -> Any:
     """χ = 1 where I_w = 0 (massless wheels), else 0 (float or (N,) array)."""
     return (p.wheel_inertia == 0) * 1.0
 
 
 def wheel_centre_speeds(
-    u: Any, w: Any, om: Any, p: Any, delta: float, m: ModuleType = np
+    u: Any, w: Any, om: Any, p: Robot, delta: float, m: ModuleType = np
 ) -> tuple[Any, Any]:
     """``V_R,L = sqrt((u ± bω)² + w² + δ²)`` [m/s]: LAJD (2021), §2's "V + δ", smoothed
     (docs/models.md, "Flexible model")."""
@@ -180,7 +181,9 @@ def wheel_centre_speeds(
     return m.sqrt(vr * vr + base), m.sqrt(vl * vl + base)
 
 
-def slip_velocities(u: Any, w: Any, om: Any, om_r: Any, om_l: Any, p: Any) -> tuple[Any, Any, Any]:
+def slip_velocities(
+    u: Any, w: Any, om: Any, om_r: Any, om_l: Any, p: Robot
+) -> tuple[Any, Any, Any]:
     """``σ = H ν5 = (w, sR, sL)`` [m/s]: lateral slip and longitudinal slips
     (docs/models.md, "Flexible model").
 
@@ -191,7 +194,7 @@ def slip_velocities(u: Any, w: Any, om: Any, om_r: Any, om_l: Any, p: Any) -> tu
 
 
 def grip_factors(
-    s_r: Any, s_l: Any, w: Any, v_r: Any, v_l: Any, p: Any, fp: FlexibleParams, m: ModuleType = np
+    s_r: Any, s_l: Any, w: Any, v_r: Any, v_l: Any, p: Robot, fp: FlexibleParams, m: ModuleType = np
 ) -> tuple[Any, Any]:
     """Friction-circle factors ``S_i = (1 + (|F_i,lin| / µ_f N_i)⁴)^(−1/4)`` (1 with grip off).
 
@@ -214,7 +217,7 @@ def massless_wheel_speeds(
     v_l: Any,
     tau_r: Any,
     tau_l: Any,
-    p: Any,
+    p: Robot,
     fp: FlexibleParams,
     m: ModuleType = np,
 ) -> tuple[Any, Any]:
@@ -253,7 +256,7 @@ def contact_forces(
     om: Any,
     om_r: Any,
     om_l: Any,
-    p: Any,
+    p: Robot,
     fp: FlexibleParams,
     m: ModuleType = np,
 ) -> tuple[Any, Any, Any, Any]:
@@ -282,7 +285,7 @@ def _spin_and_forces(
     om_l: Any,
     tau_r: Any,
     tau_l: Any,
-    p: Any,
+    p: Robot,
     fp: FlexibleParams,
     m: ModuleType,
 ) -> tuple[Any, Any, Any, Any, Any, Any]:
@@ -318,7 +321,7 @@ def derivatives(
     tau_l: Any,
     d_v: Any,
     d_w: Any,
-    p: Any,
+    p: Robot,
     fp: FlexibleParams,
     m: ModuleType = np,
 ) -> tuple[Any, ...]:
@@ -351,14 +354,14 @@ def derivatives(
 
 
 def rhs(
-    state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, p: Any, fp: FlexibleParams
+    state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, p: Robot, fp: FlexibleParams
 ) -> np.ndarray:
     """Batched ``ṡ = f(s, τ, τ_d)``: ``(N, 10), (N, 2), (N, 2) -> (N, 10)`` (ε > 0)."""
     out = cast(Any, derivatives)(*state.T, *torque.T, *disturbance.T, p, fp, np)
     return np.stack(out, axis=-1)
 
 
-def kinetic_energy(u: Any, w: Any, om: Any, om_r: Any, om_l: Any, p: Any) -> Any:
+def kinetic_energy(u: Any, w: Any, om: Any, om_r: Any, om_l: Any, p: Robot) -> Any:
     """``½ ν5ᵀ M ν5 = ½ m (u² + (w + aω)²) + ½ I_G ω² + ½ I_w (ΩR² + ΩL²)`` [J]."""
     vg = w + p.com_offset * om
     return 0.5 * (
@@ -369,7 +372,7 @@ def kinetic_energy(u: Any, w: Any, om: Any, om_r: Any, om_l: Any, p: Any) -> Any
 
 
 def contact_dissipation(
-    u: Any, w: Any, om: Any, om_r: Any, om_l: Any, p: Any, fp: FlexibleParams, m: ModuleType = np
+    u: Any, w: Any, om: Any, om_r: Any, om_l: Any, p: Robot, fp: FlexibleParams, m: ModuleType = np
 ) -> Any:
     """Power dissipated by the contacts, ``−Σ_i (F^x_i s_i + F^y_i w)`` ≥ 0 [W] (docs/models.md,
     "Flexible model": energy).
@@ -389,7 +392,7 @@ def power_balance(
     om_l: Any,
     tau_r: Any,
     tau_l: Any,
-    p: Any,
+    p: Robot,
     fp: FlexibleParams,
     d_v: Any = 0.0,
     d_w: Any = 0.0,
@@ -414,7 +417,7 @@ def slow_manifold_slip(
     om: Any,
     tau_r: Any,
     tau_l: Any,
-    p: Any,
+    p: Robot,
     fp: FlexibleParams,
     d_v: Any = 0.0,
     d_w: Any = 0.0,
@@ -461,7 +464,7 @@ def frenet_rates(
     return s_dot, u * sa + w * ca, omega - kappa * s_dot
 
 
-def initial_state(pose: np.ndarray, velocity: np.ndarray, p: Any) -> np.ndarray:
+def initial_state(pose: np.ndarray, velocity: np.ndarray, p: Robot) -> np.ndarray:
     """No-slip rows ``(x, y, θ, 0, 0, v, 0, ω, (v + bω)/r, (v − bω)/r)`` from ``(N, 3), (N, 2)``."""
     pose = np.atleast_2d(np.asarray(pose, dtype=float))
     vel = np.atleast_2d(np.asarray(velocity, dtype=float))

@@ -18,8 +18,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ...params import Robot
 from ..bounds import StateBounds
-from ..plant import NO_EVENTS, Events, Plant, ScalarEvents, measured
+from ..plant import NO_EVENTS, Events, Pair, Plant, ScalarState, ScalarStep, measured
 from .imex import advance, step_components
 from .model import (
     OM,
@@ -65,12 +66,12 @@ class FlexiblePlant(Plant):
             epsilon=self.config["epsilon"], grip=self.config["grip"], delta=self.config["delta"]
         )
 
-    def n_substeps(self, robot: Any) -> int:
+    def n_substeps(self, robot: Robot) -> int:
         """``fixed_substeps``, or :attr:`default_substeps` (for every robot)."""
         return self.default_substeps if self.fixed_substeps is None else self.fixed_substeps
 
     def initial_state(
-        self, pose: np.ndarray, velocity: np.ndarray, robot: Any
+        self, pose: np.ndarray, velocity: np.ndarray, robot: Robot
     ) -> tuple[np.ndarray, Events]:
         return initial_state(pose, velocity, robot), NO_EVENTS
 
@@ -79,37 +80,30 @@ class FlexiblePlant(Plant):
         state: np.ndarray,
         tau: np.ndarray,
         disturbance: np.ndarray,
-        robot: Any,
+        robot: Robot,
         dt: float,
         n_sub: int,
     ) -> tuple[np.ndarray, Events]:
         return advance(state, tau, robot, self.params, dt, n_sub, disturbance), NO_EVENTS
 
-    def observe(self, state: np.ndarray, robot: Any) -> dict[str, np.ndarray]:
+    def observe(self, state: np.ndarray, robot: Robot) -> dict[str, np.ndarray]:
         u, w, om, om_r, om_l = (state[:, k] for k in (U, WLAT, OM, OMR, OML))
         _, s_r, s_l = slip_velocities(u, w, om, om_r, om_l, robot)
         return measured(u, om, om_r, om_l, np.stack([w, s_r, s_l], axis=-1))
 
     def _advance_scalar(
-        self,
-        s: tuple[float, ...],
-        tau_r: float,
-        tau_l: float,
-        disturbance: tuple[float, float],
-        robot: Any,
-        dt: float,
-        n_sub: int,
-    ) -> tuple[tuple[float, ...], ScalarEvents]:
+        self, s: ScalarState, tau: Pair, disturbance: Pair, robot: Robot, dt: float, n_sub: int
+    ) -> ScalarStep:
         d_v, d_w = disturbance
-        out = step_components(s, tau_r, tau_l, d_v, d_w, robot, self.params, dt, n_sub, math)
+        out = step_components(s, tau[0], tau[1], d_v, d_w, robot, self.params, dt, n_sub, math)
         return out, NO_EVENTS
 
-    def observe_scalar(self, s: tuple[float, ...], robot: Any) -> tuple[float, ...]:
+    def observe_scalar(self, s: tuple[float, ...], robot: Robot) -> tuple[float, ...]:
         u, w, om, om_r, om_l = s[U], s[WLAT], s[OM], s[OMR], s[OML]
         _, s_r, s_l = slip_velocities(u, w, om, om_r, om_l, robot)
         return (u, om, om_r, om_l, w, s_r, s_l)
 
-    def is_valid_scalar(self, s: tuple[float, ...], robot: Any, bounds: StateBounds) -> bool:
+    def is_valid_scalar(self, s: tuple[float, ...], robot: Robot, bounds: StateBounds) -> bool:
         # abs(nan) <= bound is False: the comparisons also reject NaN and inf
         x, y, th, phr, phl, u, w, om, om_r, om_l = s
         pos, speed, wheel = bounds.position, bounds.speed, bounds.wheel_speed
