@@ -24,12 +24,12 @@ Reward (all tasks; bounded in ``[−0.45, 1]`` for actions in [−1, 1])::
         − 0.05 |a|²/2 − 0.1 |a − a_prev|²/2
 
 ``ρ`` is the task's distance (tracking: ‖p − p_r‖, path: |d|, parking: ‖p − p_target‖), ``e_h`` its
-heading error, ``a`` the normalised action. The Gaussian (σ = 0.1 m) pays for coarse tracking;
-the sharp term ``exp(−ρ/0.02)`` keeps paying down to millimetres (a Gaussian alone is nearly flat
-below 1 cm: a calibration run of PPO on it plateaued at ≈ 6 mm, and the sharp term cut that ≈ 3×).
-The effort and action-rate terms penalise torque and chatter. Standing still, spinning in place or
-circling near the start lose the reference, which moves on: they score well below a tracking law
-(tested).
+heading error, ``a`` the normalised action (docs/models.md, "Reward (chosen)", gives the weights per
+task and why each term is there). The Gaussian (σ = 0.1 m) pays for coarse tracking; the sharp
+term ``exp(−ρ/0.02)`` keeps a gradient down to millimetres, where a Gaussian alone is nearly
+flat. The effort and action-rate terms penalise torque and chatter. Standing still, spinning in
+place or circling near the start lose the reference, which moves on: they score well below a
+tracking law (``tests/test_env.py``).
 """
 
 from __future__ import annotations
