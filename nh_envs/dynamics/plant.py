@@ -69,6 +69,8 @@ __all__ = [
     "ScalarState",
     "ScalarStep",
     "Pair",
+    "Rows",
+    "BatchStep",
     "Plant",
     "measured",
     "RigidPlant",
@@ -84,6 +86,8 @@ ScalarEvents = Mapping[str, bool]
 ScalarState = tuple[float, ...]  # one env's plant state, as floats
 Pair = tuple[float, float]  # a wheel pair (τR, τL) [N m] or a body pair (d_v [N], d_ω [N m])
 ScalarStep = tuple[ScalarState, ScalarEvents]  # the new state and the step's events
+Rows = np.ndarray  # (N, ...) rows of a batch: states (N, state_dim), torques (N, 2) ...
+BatchStep = tuple[np.ndarray, Events]  # the new (N, state_dim) states and the step's events
 #: the events of a plant that has none: one shared, read-only empty mapping
 NO_EVENTS: Mapping[str, Any] = MappingProxyType({})
 #: the most substeps per control period ``n_substeps=`` accepts (a step's cost is linear in it)
@@ -169,14 +173,8 @@ class Plant(ABC):
 
     @abstractmethod
     def _advance(
-        self,
-        state: np.ndarray,
-        tau: np.ndarray,
-        disturbance: np.ndarray,
-        robot: Robot,
-        dt: float,
-        n_sub: int,
-    ) -> tuple[np.ndarray, Events]:
+        self, state: Rows, tau: Rows, disturbance: Rows, robot: Robot, dt: float, n_sub: int
+    ) -> BatchStep:
         """:meth:`step` with the torques already saturated, in ``n_sub`` substeps."""
 
     @abstractmethod
@@ -301,14 +299,8 @@ class RigidPlant(Plant):
         return rigid.initial_state(pose, velocity), NO_EVENTS
 
     def _advance(
-        self,
-        state: np.ndarray,
-        tau: np.ndarray,
-        disturbance: np.ndarray,
-        robot: Robot,
-        dt: float,
-        n_sub: int,
-    ) -> tuple[np.ndarray, Events]:
+        self, state: Rows, tau: Rows, disturbance: Rows, robot: Robot, dt: float, n_sub: int
+    ) -> BatchStep:
         return rigid.advance(state, tau, robot, dt, n_sub, disturbance), NO_EVENTS
 
     def observe(self, state: np.ndarray, robot: Robot) -> dict[str, np.ndarray]:

@@ -118,7 +118,7 @@ from ..validation import positive
 from . import rigid
 from .flexible import FlexibleParams
 from .obstacles import DEFAULT_ARENA, Obstacle, footprint_size, parse_arena, parse_obstacles
-from .plant import Events, Pair, Plant, ScalarState, ScalarStep, measured
+from .plant import BatchStep, Events, Pair, Plant, Rows, ScalarState, ScalarStep, measured
 from .tyre import Row, contact_impulse, row_params
 
 __all__ = [
@@ -416,14 +416,8 @@ class PymunkPlant(Plant):
         return (float(x), float(y), float(body.angle), phr, phl, u, w, om), touched
 
     def _advance(
-        self,
-        state: np.ndarray,
-        tau: np.ndarray,
-        disturbance: np.ndarray,
-        robot: Robot,
-        dt: float,
-        n_sub: int,
-    ) -> tuple[np.ndarray, Events]:
+        self, state: Rows, tau: Rows, disturbance: Rows, robot: Robot, dt: float, n_sub: int
+    ) -> BatchStep:
         n = state.shape[0]
         out = np.empty_like(state)
         flags = np.zeros(n, dtype=bool)

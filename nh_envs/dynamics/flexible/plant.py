@@ -20,7 +20,17 @@ import numpy as np
 
 from ...params import Robot
 from ..bounds import StateBounds
-from ..plant import NO_EVENTS, Events, Pair, Plant, ScalarState, ScalarStep, measured
+from ..plant import (
+    NO_EVENTS,
+    BatchStep,
+    Events,
+    Pair,
+    Plant,
+    Rows,
+    ScalarState,
+    ScalarStep,
+    measured,
+)
 from .imex import advance, step_components
 from .model import (
     OM,
@@ -76,14 +86,8 @@ class FlexiblePlant(Plant):
         return initial_state(pose, velocity, robot), NO_EVENTS
 
     def _advance(
-        self,
-        state: np.ndarray,
-        tau: np.ndarray,
-        disturbance: np.ndarray,
-        robot: Robot,
-        dt: float,
-        n_sub: int,
-    ) -> tuple[np.ndarray, Events]:
+        self, state: Rows, tau: Rows, disturbance: Rows, robot: Robot, dt: float, n_sub: int
+    ) -> BatchStep:
         return advance(state, tau, robot, self.params, dt, n_sub, disturbance), NO_EVENTS
 
     def observe(self, state: np.ndarray, robot: Robot) -> dict[str, np.ndarray]:
