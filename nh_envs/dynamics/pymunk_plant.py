@@ -350,17 +350,13 @@ class PymunkPlant(Plant):
             body.angular_velocity = om
 
     def _step_row(
-        self,
-        i: int,
-        s: tuple[float, ...],
-        tau_r: float,
-        tau_l: float,
-        d_v: float,
-        d_w: float,
-        p: Row,
-        dt: float,
-        n_sub: int,
-    ) -> tuple[tuple[float, ...], bool]:
+        self, i: int, s: ScalarState, tau: Pair, disturbance: Pair, p: Row, dt: float, n_sub: int
+    ) -> tuple[ScalarState, bool]:
+        """Row ``i``'s step in its own world: the torques ``tau`` (saturated) and the
+        disturbance ``(d_v, d_ω)`` held over ``n_sub`` substeps; the new state and whether the
+        robot touched anything."""
+        tau_r, tau_l = tau
+        d_v, d_w = disturbance
         wld = self._world(i, p)
         body = wld.body
         assert body is not None
@@ -426,10 +422,8 @@ class PymunkPlant(Plant):
             row, flags[i] = self._step_row(
                 i,
                 tuple(state[i].tolist()),
-                float(tau[i, 0]),
-                float(tau[i, 1]),
-                float(disturbance[i, 0]),
-                float(disturbance[i, 1]),
+                (float(tau[i, 0]), float(tau[i, 1])),
+                (float(disturbance[i, 0]), float(disturbance[i, 1])),
                 p,
                 dt,
                 n_sub,
@@ -447,8 +441,7 @@ class PymunkPlant(Plant):
         self, s: ScalarState, tau: Pair, disturbance: Pair, robot: Robot, dt: float, n_sub: int
     ) -> ScalarStep:
         p = self._params(robot, 0)
-        d_v, d_w = disturbance
-        out, touched = self._step_row(0, s, tau[0], tau[1], d_v, d_w, p, dt, n_sub)
+        out, touched = self._step_row(0, s, tau, disturbance, p, dt, n_sub)
         return out, {"collision": touched}
 
     def observe_scalar(self, s: tuple[float, ...], robot: Robot) -> tuple[float, ...]:
