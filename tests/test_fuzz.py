@@ -178,12 +178,13 @@ def _oracle_bad(env: Any, a: np.ndarray) -> bool:
     """Whether the plant step from the env's current state goes bad (raises or is invalid),
     replaying the env's own inputs: the torque (with the delay) and the disturbance."""
     e = env.unwrapped
+    st, dist = e.episode_state, e.constants.disturbance
     act = np.clip(np.asarray(a, dtype=float).reshape(2), -1.0, 1.0)
     if e.config.action_delay:
-        act = np.asarray(e._prev_action if e._k > 0 else (0.0, 0.0))
+        act = np.asarray(st.prev_action if st.k > 0 else (0.0, 0.0))
     lim = e.true_robot.torque_limit
     torque = (float(act[0]) * lim, float(act[1]) * lim)
-    d = e._dist(e._t) if e._dist is not None else (0.0, 0.0)
+    d = dist(st.t) if dist is not None else (0.0, 0.0)
     try:
         s_new, _ = e.plant.step_scalar(e.state, torque, d, e.true_robot, e.config.dt)
     except MATH_ERRORS:
