@@ -142,7 +142,7 @@ def test_numerical_failure_ends_episode_without_nan(monkeypatch):
     env = NonholonomicEnv("tracking", reference="circle", duration=2.0)
     obs0, _ = env.reset(seed=0)
     monkeypatch.setattr(
-        env.plant, "step_scalar", lambda s, *a, **k: (tuple(math.nan for _ in s), {})
+        env.plant, "advance_scalar", lambda s, *a, **k: (tuple(math.nan for _ in s), {})
     )
     obs, r, term, trunc, info = env.step(np.zeros(2))
     assert term and info["numerical_failure"]
@@ -231,10 +231,10 @@ def test_reward_cannot_be_gamed():
 
 
 def test_reward_keeps_paying_below_a_centimetre():
-    from nh_envs.tasks import RewardWeights, tracking_reward
+    from nh_envs.sim.tasks import RewardWeights, tracking_reward
 
     w = RewardWeights()
-    r = [tracking_reward(d, 0.0, 0.0, 0.0, 0.0, 0.0, w, math) for d in (0.01, 0.003, 0.001)]
+    r = [tracking_reward(d, 0.0, (0.0, 0.0), (0.0, 0.0), w, math) for d in (0.01, 0.003, 0.001)]
     assert r[1] - r[0] > 0.04 and r[2] - r[1] > 0.01
 
 
