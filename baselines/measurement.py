@@ -22,7 +22,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from nh_envs.measurement import MEASUREMENT_NAMES, MeasurementLayout
+from nh_envs.sim.measurement import MEASUREMENT_NAMES, MeasurementLayout
 
 from .base import Baseline
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import nh_envs  # noqa: F401
-from nh_envs.randomization import HELD_OUT_SPLINE_SEEDS, Randomization
 from nh_envs.references import Circle, FigureEight, Lemniscate, RandomSpline
+from nh_envs.sim.randomization import HELD_OUT_SPLINE_SEEDS, Randomization
 
 RANGES = {
     "reference": ["random_spline", "circle", "lemniscate", "figure_eight"],
@@ -36,7 +36,7 @@ def _draws(seed: int, n: int, **kw):
     env.reset(seed=seed)
     for _ in range(n):
         u = env.unwrapped
-        d = u._dist
+        d = u.constants.disturbance
         out.append(
             (
                 u.task.reference,

@@ -1,6 +1,6 @@
 """Observation features for learned tracking agents: what a classical controller uses.
 
-The env's ``"task"`` observation (unchanged, ``nh_envs.tasks``) holds the tracking errors, the
+The env's ``"task"`` observation (unchanged, ``nh_envs.sim.tasks``) holds the tracking errors, the
 velocities and the reference's velocities and accelerations, but no memory: a policy on it
 cannot cancel a constant model error (a payload, a wheel radius, a friction torque) the way an
 integral term does. :class:`TrackingFeatures` computes, from ``info["measurement_vector"]``
@@ -30,7 +30,7 @@ import gymnasium as gym
 import numpy as np
 
 from nh_envs.dynamics.rigid import inverse_dynamics
-from nh_envs.measurement import MEASUREMENT_NAMES, MeasurementLayout
+from nh_envs.sim.measurement import MEASUREMENT_NAMES, MeasurementLayout
 from nh_envs.validation import positive
 
 __all__ = [
