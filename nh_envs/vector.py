@@ -1,10 +1,13 @@
 """A native batched ``VectorEnv``: N robots stepped by one call of the same dynamics.
 
 ``gym.make_vec("nh_envs/Tracking-v0", num_envs=N, vectorization_mode="vector_entry_point")``
-builds it. It follows Gymnasium 1.x's ``NEXT_STEP`` autoreset: the step after an episode ends
-resets that sub-env (its action is ignored) and returns the first observation of the next
-episode with reward 0. ``reset(seed=s)`` seeds sub-env ``i`` with ``s + i``, as
-``SyncVectorEnv`` does, so N single envs seeded ``s + i`` give the same rollouts (tested).
+builds it. It follows Gymnasium's three autoreset modes, as ``SyncVectorEnv`` does
+(``autoreset_mode=``, :mod:`nh_envs.sim.autoreset`): ``NEXT_STEP`` (the default: the step after
+an episode ends resets that sub-env, its action ignored, reward 0), ``SAME_STEP`` (the step that
+ends it resets it; ``info["final_obs"]``, ``info["final_info"]``) and ``DISABLED``
+(``reset(options={"reset_mask": mask})``). ``reset(seed=s)`` seeds sub-env ``i`` with ``s + i``,
+as ``SyncVectorEnv`` does, so N single envs seeded ``s + i`` give the same rollouts, and the
+infos have ``SyncVectorEnv``'s layout (a mask ``"_k"`` per key; tests/test_autoreset_modes.py).
 
 The batched path runs the plant's batched ``step`` and the task's component functions with
 ``numpy`` on ``(N,)`` arrays: the formulas are those of the single env (:mod:`nh_envs.env`,
@@ -13,7 +16,7 @@ sub-env) the sub-envs no longer share one model, and the vector env steps N sing
 loop instead (same results, slower). At a small N numpy's per-call overhead is most of a step:
 the tracking reference is looked up in a table of its samples at the step times
 (:mod:`nh_envs.references.table`), the rigid plant integrates the stacked state, and
-:attr:`~NonholonomicVectorEnv.measurement_info` ``= False`` drops the measurement infos; the
+``measurement_info=False`` drops the measurement infos; the
 numbers are those of the formulas, bit for bit (tests/test_vector_speedpath.py).
 
 Numerical failures follow the single env's rule row by row (:mod:`nh_envs.sim.step`): a row whose
@@ -25,7 +28,6 @@ reward 0, NaN errors and its last valid observation; the other rows step on.
 from __future__ import annotations
 
 import copy
-import math
 from typing import Any
 
 import numpy as np
@@ -35,7 +37,19 @@ from gymnasium.vector.utils import batch_space
 
 from .dynamics.bounds import state_bounds
 from .env import NonholonomicEnv
+from .errors import UNEXPECTED_KWARG
 from .references.table import TabulatedReference, tabulable
+from .sim.autoreset import (
+    final_infos,
+    parse_autoreset_mode,
+    put_rows,
+    scatter_rows,
+    split_reset_mask,
+    stack_rows,
+    take_rows,
+    unmask,
+    with_masks,
+)
 from .sim.episode import Episode, new_episode
 from .sim.step import (
     MATH_ERRORS,
@@ -50,9 +64,15 @@ from .sim.step import (
     transition,
 )
 from .sim.tasks import Task, TrackingTask
-from .validation import integer, real_array
+from .validation import boolean, integer, real_array
 
-__all__ = ["NonholonomicVectorEnv"]
+__all__ = ["NonholonomicVectorEnv", "VECTOR_KWARGS"]
+
+#: the vector env's kwargs besides the single env's
+VECTOR_KWARGS = ("num_envs", "autoreset_mode", "measurement_info")
+
+#: what the info of a row whose step failed holds (the single env's failure info)
+_FAILURE_KEYS = ("numerical_failure", "position_error", "heading_error")
 
 
 def _any(rows: np.ndarray) -> bool:
@@ -80,19 +100,41 @@ def _columns(cols: list[Any], n: int) -> np.ndarray:
 
 
 class NonholonomicVectorEnv(VectorEnv):
-    """N :class:`~nh_envs.env.NonholonomicEnv` robots in one batched simulation."""
+    """N :class:`~nh_envs.env.NonholonomicEnv` robots in one batched simulation.
+
+    ``num_envs``; ``autoreset_mode``: a :class:`gymnasium.vector.AutoresetMode` or its name
+    (``"next_step"``, ``"same_step"``, ``"disabled"``), the attribute :attr:`autoreset_mode`
+    and ``metadata["autoreset_mode"]``; ``measurement_info``: whether the infos carry
+    ``"measurement"`` and ``"measurement_vector"``; every other kwarg is the single env's.
+    """
 
     metadata: dict[str, Any] = {
         "render_modes": [],
         "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
 
-    def __init__(self, num_envs: int = 1, task: str = "tracking", **kwargs: Any) -> None:
+    def __init__(
+        self,
+        num_envs: int = 1,
+        task: str = "tracking",
+        *,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        measurement_info: bool = True,
+        **kwargs: Any,
+    ) -> None:
         integer("num_envs", num_envs, lo=1)
+        #: Gymnasium's autoreset mode (:mod:`nh_envs.sim.autoreset`); ``metadata`` follows it
+        self.autoreset_mode: AutoresetMode = parse_autoreset_mode(autoreset_mode)
+        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         if kwargs.get("render_mode") is not None:
             raise ValueError("the native vector env does not render; use gym.make for one env")
         self.num_envs = int(num_envs)
-        self._template = NonholonomicEnv(task, **kwargs)
+        try:
+            self._template = NonholonomicEnv(task, **kwargs)
+        except TypeError as exc:  # an unknown kwarg: name the vector env's own kwargs too
+            if UNEXPECTED_KWARG not in str(exc):
+                raise
+            raise TypeError(f"{exc}; the vector env's own kwargs {list(VECTOR_KWARGS)}") from None
         self._kwargs = {"task": task, **kwargs}
         t = self._template
         self.config = t.config
@@ -113,10 +155,10 @@ class NonholonomicVectorEnv(VectorEnv):
             self._envs = [NonholonomicEnv(task, **kwargs) for _ in range(self.num_envs)]
         self._rngs: list[np.random.Generator] = []
         self._started = False
-        #: whether the batched ``step`` and ``reset`` infos carry ``"measurement"`` and
-        #: ``"measurement_vector"`` (True; a caller that drops them, as
-        #: ``agents.NativeVecEnv`` does, may turn them off: the same numbers, less work)
-        self.measurement_info = True
+        #: whether the ``step`` and ``reset`` infos carry ``"measurement"`` and
+        #: ``"measurement_vector"`` (``measurement_info=``, True; a caller that drops them, as
+        #: ``agents.NativeVecEnv`` does, turns them off: the same numbers, less work)
+        self.measurement_info = boolean("measurement_info", measurement_info)
         # the task the batched step evaluates: a tracking task's reference tabulated at the
         # step times (nh_envs.references.table), the same numbers with fewer numpy calls
         self._step_task: Task = self.task
@@ -166,6 +208,25 @@ class NonholonomicVectorEnv(VectorEnv):
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every sub-env (sub-env ``i`` seeded ``seed + i``), or with
+        ``options={"reset_mask": mask}`` the masked ones only (:mod:`nh_envs.sim.autoreset`):
+        the others keep their state and last observation, the info holds the masked rows."""
+        mask, options = split_reset_mask(options, self.num_envs)
+        seeds = self._seeds(seed)
+        if mask is None:
+            obs, info = self._reset_all(seed, seeds, options)
+            if not self._looped:
+                info["numerical_failure"] = np.zeros(self.num_envs, dtype=bool)
+                info = with_masks(info, np.ones(self.num_envs, dtype=bool))
+            return obs, info
+        if not self._started:
+            raise RuntimeError("call reset() without a reset_mask before resetting some rows")
+        idx = np.flatnonzero(mask)
+        _, rows = self._reset_rows_info(idx, [seeds[i] for i in idx.tolist()], options)
+        return self._last_obs.copy(), scatter_rows(rows, idx, self.num_envs)
+
+    def _seeds(self, seed: Any) -> list[int | None]:
+        """The seed of each sub-env: ``seed + i`` of an integer, or a list of ``num_envs``."""
         n = self.num_envs
         if seed is None or isinstance(seed, (int, np.integer)):
             seeds: list[int | None] = (
@@ -175,6 +236,13 @@ class NonholonomicVectorEnv(VectorEnv):
             if not isinstance(seed, (list, tuple)) or len(seed) != n:
                 raise ValueError(f"seed must be None, an integer or {n} seeds, got {seed!r}")
             seeds = [None if s is None else integer(f"seed[{i}]", s) for i, s in enumerate(seed)]
+        return seeds
+
+    def _reset_all(
+        self, seed: Any, seeds: list[int | None], options: dict[str, Any] | None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every sub-env: the first observations and the info (looped mode: masked)."""
+        n = self.num_envs
         self._autoreset = np.zeros(n, dtype=bool)
         self._started = True
         self._collision: np.ndarray | None = None
@@ -227,9 +295,9 @@ class NonholonomicVectorEnv(VectorEnv):
         """Reset the sub-envs ``rows`` now, each from its own generator as a single env's
         ``reset()`` would, and return their first observations ``(len(rows), d)`` and
         ``info`` (``position_error``, ``heading_error``). The other sub-envs are untouched:
-        their states, generators and task memories are as they were. This is the same-step
-        autoreset that SB3's ``VecEnv`` semantics need (:class:`agents.NativeVecEnv`); the
-        env's own autoreset (``NEXT_STEP``) does not reset these rows again."""
+        their states, generators and task memories are as they were. ``SAME_STEP`` resets
+        the rows that end this way, and ``reset(options={"reset_mask": mask})`` the masked
+        ones; the ``NEXT_STEP`` autoreset does not reset these rows again."""
         if not self._started:
             raise RuntimeError("call reset() before reset_rows()")
         idx = np.asarray(rows).reshape(-1)
@@ -237,19 +305,29 @@ class NonholonomicVectorEnv(VectorEnv):
             idx.size and (idx.min() < 0 or idx.max() >= self.num_envs)
         ):
             raise ValueError(f"rows must be sub-env indices in [0, {self.num_envs}), got {rows!r}")
+        obs, info = self._reset_rows_info(idx, [None] * idx.size, None)
+        return obs, {k: info[k] for k in ("position_error", "heading_error")}
+
+    def _reset_rows_info(
+        self, idx: np.ndarray, seeds: list[int | None], options: dict[str, Any] | None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset the rows ``idx`` (row ``idx[j]`` seeded ``seeds[j]``, or from its own
+        generator): their first observations and infos (``len(idx)`` rows, with masks)."""
         self._autoreset[idx] = False
         if self._looped:
-            res = [self._envs[i].reset() for i in idx.tolist()]
+            res = [
+                self._envs[i].reset(seed=s, options=options) for i, s in zip(idx.tolist(), seeds)
+            ]
             obs = np.stack([o for o, _ in res]).astype(np.float32)
             self._last_obs[idx] = obs
-            return obs, {
-                key: np.array([inf[key] for _, inf in res], dtype=float)
-                for key in ("position_error", "heading_error")
-            }
+            return obs, self._stack_infos([inf for _, inf in res])
+        for i, s in zip(idx.tolist(), seeds):  # a seeded row: its generator anew
+            if s is not None:
+                self._rngs[i] = seeding.np_random(s)[0]
         keep = np.ones(self.num_envs, dtype=bool)
         keep[idx] = False
         mem = self.episode_state.mem.copy()
-        self._reset_rows(idx)
+        self._reset_rows(idx, options)
         st = self.episode_state
         # only the reset rows draw their noise: the other rows' generators are untouched
         noise = draw_noise_rows(self._rngs, idx.tolist()) if self.config.noisy else None
@@ -268,10 +346,8 @@ class NonholonomicVectorEnv(VectorEnv):
         self._last_obs[idx] = obs[idx]
         self._last_obs64[idx] = obs64[idx]
         self._last_mv[idx] = mv[idx]
-        return obs[idx], {
-            "position_error": info["position_error"][idx],
-            "heading_error": info["heading_error"][idx],
-        }
+        info["numerical_failure"] = np.zeros(self.num_envs, dtype=bool)
+        return obs[idx], with_masks(take_rows(info, idx), np.ones(idx.size, dtype=bool))
 
     def _reset_rows(self, rows: np.ndarray, options: dict[str, Any] | None = None) -> None:
         cfg = self.config
@@ -310,8 +386,37 @@ class NonholonomicVectorEnv(VectorEnv):
     def step(
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """One step of every sub-env, with :attr:`autoreset_mode`'s resets."""
         if not self._started:
             raise RuntimeError("call reset() before step()")
+        mode = self.autoreset_mode
+        if mode is AutoresetMode.DISABLED and _any(self._autoreset):
+            raise RuntimeError(
+                f"sub-env(s) {np.flatnonzero(self._autoreset).tolist()} ended and were not "
+                "reset (autoreset_mode=DISABLED): reset them with "
+                "reset(options={'reset_mask': mask}) before the next step"
+            )
+        obs, rewards, terminated, truncated, info = self._step(actions)
+        if not self._looped:
+            failed = info["numerical_failure"]
+            info = with_masks(info, np.ones(self.num_envs, dtype=bool))
+            if _any(failed):  # as in the single env, a failed row reports only its errors
+                unmask(info, [k for k in info if k[0] != "_" and k not in _FAILURE_KEYS], failed)
+        if mode is AutoresetMode.SAME_STEP:
+            done = terminated | truncated
+            if _any(done):
+                final = final_infos(obs, info, done)
+                idx = np.flatnonzero(done)
+                obs[idx], rows = self._reset_rows_info(idx, [None] * idx.size, None)
+                put_rows(info, rows, idx)
+                info.update(final)
+        return obs, rewards, terminated, truncated, info
+
+    def _step(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """The ``NEXT_STEP`` step (infos without masks in the batched mode): a row that
+        ended at the last step is reset now (never in the other modes: none is pending)."""
         n = self.num_envs
         if isinstance(actions, np.ndarray) and actions.dtype.kind in "iuf":
             a = np.asarray(actions, dtype=float)
@@ -501,25 +606,17 @@ class NonholonomicVectorEnv(VectorEnv):
             obs[i] = o
             infos.append(inf)
         self._autoreset = term | trunc
-        return obs, rew, term, trunc, self._stack_infos(infos)
+        self._last_obs = obs
+        return obs.copy(), rew, term, trunc, self._stack_infos(infos)
 
-    @staticmethod
-    def _stack_infos(infos: list[dict[str, Any]]) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for key in ("position_error", "heading_error"):
-            out[key] = np.array([i.get(key, math.nan) for i in infos], dtype=float)
-        out["numerical_failure"] = np.array(
-            [bool(i.get("numerical_failure", False)) for i in infos]
-        )
-        meas = [i["measurement"] for i in infos if "measurement" in i]
-        if len(meas) == len(infos):
-            out["measurement"] = {
-                k: np.array([mi[k] for mi in meas]) for k in meas[0] if k != "reference"
-            }
-            out["measurement"]["reference"] = {
-                k: np.array([mi["reference"][k] for mi in meas]) for k in meas[0]["reference"]
-            }
-        return out
+    def _stack_infos(self, infos: list[dict[str, Any]]) -> dict[str, Any]:
+        """The single envs' infos as one batched info with masks
+        (:func:`~nh_envs.sim.autoreset.stack_rows`), without the measurement infos if
+        :attr:`measurement_info` is False."""
+        if not self.measurement_info:
+            drop = ("measurement", "measurement_vector")
+            infos = [{k: v for k, v in i.items() if k not in drop} for i in infos]
+        return stack_rows(infos)
 
     def close_extras(self, **kwargs: Any) -> None:
         for e in self._envs:

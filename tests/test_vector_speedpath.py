@@ -119,7 +119,7 @@ def test_measurement_info_off_changes_nothing_else():
     b = gym.make_vec("nh_envs/Tracking-v0", num_envs=3, vectorization_mode="vector_entry_point")
     b.unwrapped.measurement_info = False
     ra, rb = _rollout(a, 20, 1), _rollout(b, 20, 1)
-    drop = ("measurement", "measurement_vector")
+    drop = ("measurement", "measurement_vector", "_measurement", "_measurement_vector")
     for x, y in zip(ra, rb):
         x, y = list(x), list(y)
         assert all(k not in y[-1] for k in drop)

@@ -1,13 +1,13 @@
 """nh-envs' native vector env as a stable-baselines3 ``VecEnv``: ``NativeVecEnv(env_id, n)``.
 
 :class:`~nh_envs.vector.NonholonomicVectorEnv` (``gym.make_vec(id, num_envs=n,
-vectorization_mode="vector_entry_point")``) steps N robots in one batched call and follows
-Gymnasium's ``NEXT_STEP`` autoreset (the step after an episode ends resets that sub-env). SB3
-expects its own semantics; :class:`NativeVecEnv` presents the native env with them, as SB3's
+vectorization_mode="vector_entry_point")``) steps N robots in one batched call. SB3 expects its
+own semantics; :class:`NativeVecEnv` presents the native env with them, as SB3's
 ``DummyVecEnv`` of ``Monitor``-wrapped single envs (``agents.training.envs.make_env_fn``) does:
 
-* a finished sub-env is reset **in the same step**: the returned observation is the next
-  episode's first, the last one is ``info["terminal_observation"]``;
+* a finished sub-env is reset **in the same step** (the native env's ``SAME_STEP`` autoreset
+  mode): the returned observation is the next episode's first, the last one (the native env's
+  ``info["final_obs"]``) is ``info["terminal_observation"]``;
 * ``info["TimeLimit.truncated"]`` = truncated and not terminated; ``dones`` = either;
 * Monitor-style ``info["episode"] = {"r", "l", "t"}`` when an episode ends, and the Monitor's
   ``get_episode_rewards`` / ``get_episode_lengths`` / ``get_episode_times`` /
@@ -20,15 +20,13 @@ expects its own semantics; :class:`NativeVecEnv` presents the native env with th
 
 On the same seeds and actions it gives what the DummyVecEnv gives (tests/test_vec_env.py):
 to float rounding on the batched path (the same formulas on ``(N,)`` arrays), exactly with
-``randomize=``, where the native env holds one single env per robot (its looped mode) and the
-adapter steps those itself, without the native loop's batched ``measurement`` infos (a short
-PPO run then trains the same network as through DummyVecEnv). It does not render.
+``randomize=``, where the native env holds one single env per robot (its looped mode; a short
+PPO run then trains the same network as through DummyVecEnv). The native env runs without its
+``measurement`` infos (``measurement_info=False``). It does not render.
 ``shaping=(k, γ)`` adds ``agents.training.envs.DistanceShaping``'s potential-based term batched (before
 the Monitor's bookkeeping, as in the single-env stack).
 
-SB3's same-step reset of some sub-envs is the native env's ``reset_rows(rows)``;
-:func:`_step_singles` steps the looped mode's single envs (``envs``) directly. This module
-imports stable-baselines3.
+This module imports stable-baselines3.
 """
 
 from __future__ import annotations
@@ -40,6 +38,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium.envs.registration import load_env_creator
+from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
@@ -76,12 +75,22 @@ class NativeVecEnv(VecEnv):
 
         n = integer("NativeVecEnv.n_envs", n_envs, lo=1)
         _check_native(env_id)
+        for key in ("autoreset_mode", "measurement_info"):
+            if key in env_kwargs:
+                raise TypeError(
+                    f"NativeVecEnv sets {key} itself (SB3's semantics: SAME_STEP, lean infos); "
+                    f"got {key}={env_kwargs[key]!r}"
+                )
         native = gym.make_vec(
-            env_id, num_envs=n, vectorization_mode="vector_entry_point", **env_kwargs
+            env_id,
+            num_envs=n,
+            vectorization_mode="vector_entry_point",
+            autoreset_mode=AutoresetMode.SAME_STEP,
+            measurement_info=False,  # the lean infos below never read them
+            **env_kwargs,
         )
         assert isinstance(native.unwrapped, NonholonomicVectorEnv)
         self.native: NonholonomicVectorEnv = native.unwrapped
-        self.native.measurement_info = False  # the lean infos below never read them
         self.env_id = env_id
         self.shaping: tuple[float, float] | None = None
         if shaping is not None:
@@ -141,17 +150,22 @@ class NativeVecEnv(VecEnv):
     def step_wait(self) -> VecEnvStepReturn:
         if not self._started or self._actions is None:
             raise RuntimeError("NativeVecEnv: call reset() and step_async() before step_wait()")
-        if self.looped:
-            obs, rew, term, trunc, info = _step_singles(self.native, self._actions)
-        else:
-            obs, rew, term, trunc, info = self.native.step(self._actions)
+        obs, rew, term, trunc, info = self.native.step(self._actions)
         self._actions = None
         obs = np.asarray(obs, dtype=np.float32)
         term = np.asarray(term, dtype=bool)
         trunc = np.asarray(trunc, dtype=bool)
-        failed = np.asarray(info["numerical_failure"], dtype=bool)
-        pos = np.asarray(info["position_error"], dtype=float)
-        head = np.asarray(info["heading_error"], dtype=float)
+        dones = term | trunc
+        failed = np.array(info["numerical_failure"], dtype=bool)
+        pos = np.array(info["position_error"], dtype=float)
+        head = np.array(info["heading_error"], dtype=float)
+        rows = np.flatnonzero(dones)
+        if rows.size:  # reset in this step: the info holds the next episode's first values
+            new_pos, new_head = pos[rows], head[rows]
+            final = info["final_info"]
+            pos[rows] = final["position_error"][rows]
+            head[rows] = final["heading_error"][rows]
+            failed[rows] = final["numerical_failure"][rows]
         if np.count_nonzero(failed):  # the single env reports no errors on a failure
             pos = np.where(failed, np.nan, pos)
             head = np.where(failed, np.nan, head)
@@ -161,13 +175,12 @@ class NativeVecEnv(VecEnv):
         self._ret += rew
         self._len += 1
         self.total_steps += 1
-        dones = term | trunc
         infos = _lean_infos(pos, head, failed, trunc & ~term)
-        if np.count_nonzero(dones):
-            rows = np.flatnonzero(dones)
+        if rows.size:
             now = time.time() - self.t_start
+            final_obs = info["final_obs"]
             for i in rows.tolist():
-                infos[i]["terminal_observation"] = obs[i].copy()
+                infos[i]["terminal_observation"] = np.asarray(final_obs[i], dtype=np.float32)
                 r, ln = float(self._ret[i]), int(self._len[i])
                 infos[i]["episode"] = {"r": round(r, 6), "l": ln, "t": round(now, 6)}
                 self.episode_returns[i].append(r)
@@ -175,9 +188,6 @@ class NativeVecEnv(VecEnv):
                 self.episode_times[i].append(now)
             self._ret[rows] = 0.0
             self._len[rows] = 0
-            new_obs, new_pos, new_head = _reset_rows_now(self.native, rows)
-            obs = obs.copy()
-            obs[rows] = new_obs
             fresh = _lean_infos(new_pos, new_head, np.zeros(len(rows), bool))
             for j, i in enumerate(rows.tolist()):
                 self.reset_infos[i] = fresh[j]
@@ -298,34 +308,3 @@ def _lean_infos(
         {"position_error": p, "heading_error": h, "numerical_failure": f, "TimeLimit.truncated": t}
         for p, h, f, t in zip(*cols, np.asarray(timeouts, dtype=bool).tolist())
     ]
-
-
-def _step_singles(venv: NonholonomicVectorEnv, actions: Any) -> tuple[Any, ...]:
-    """The looped mode's step (``randomize=``): each robot's single env steps, as the native
-    env's own loop does, without its batched ``measurement`` infos (the adapter keeps the
-    lean ones); resets are the adapter's (:func:`_reset_rows_now`)."""
-    a = np.asarray(actions, dtype=float)
-    n = venv.num_envs
-    if a.shape != (n, 2):
-        raise ValueError(f"actions must have shape ({n}, 2), got {a.shape}")
-    res = [env.step(a[i]) for i, env in enumerate(venv.envs)]
-    info = {
-        "position_error": [r[4]["position_error"] for r in res],
-        "heading_error": [r[4]["heading_error"] for r in res],
-        "numerical_failure": [r[4]["numerical_failure"] for r in res],
-    }
-    obs = np.stack([r[0] for r in res])
-    rew = np.array([r[1] for r in res], dtype=np.float64)
-    term = np.array([r[2] for r in res], dtype=bool)
-    trunc = np.array([r[3] for r in res], dtype=bool)
-    return obs, rew, term, trunc, info
-
-
-def _reset_rows_now(
-    venv: NonholonomicVectorEnv, rows: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Reset sub-envs ``rows`` now (SB3's same-step autoreset) instead of at the native env's
-    next step: ``(first observations, position errors, heading errors)`` of the new episodes
-    (:meth:`~nh_envs.vector.NonholonomicVectorEnv.reset_rows`)."""
-    obs, info = venv.reset_rows(rows)
-    return obs, info["position_error"], info["heading_error"]

@@ -8,6 +8,7 @@
 - :mod:`.measurement`: the measurement layout (``info["measurement"]``);
 - :mod:`.step`: the one step core (:class:`~.step.EpisodeState`,
   :class:`~.step.EpisodeConstants`, actuation, noise, observation, reward, termination).
+- :mod:`.autoreset`: Gymnasium's autoreset modes and vector-info layout (the vector env's).
 
 The public faces stay at the :mod:`nh_envs` root (:mod:`nh_envs.env`, :mod:`nh_envs.vector`).
 """

@@ -14,6 +14,7 @@ from typing import Any
 
 from ..dynamics.bounds import check_start
 from ..dynamics.disturbance import DisturbanceSpec, make_disturbance_spec
+from ..errors import unexpected_kwargs
 from ..params import RobotParams, get_robot
 from ..references import Path, Reference, TargetPose, make_path, make_reference
 from ..validation import (
@@ -178,9 +179,8 @@ def build_task(
     kw = {} if max_error is None else {"max_error": max_error}
     if task == "parking":
         if reference_kwargs:
-            raise TypeError(
-                f"Parking got unknown kwarg(s) {sorted(reference_kwargs)}; "
-                f"env kwargs are {list(ENV_KWARGS)}"
+            raise unexpected_kwargs(
+                "Parking", reference_kwargs, f"env kwargs are {list(ENV_KWARGS)}", what="kwarg"
             )
         if isinstance(reference, TargetPose):
             tgt = reference
