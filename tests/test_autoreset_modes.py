@@ -279,3 +279,34 @@ def test_record_episode_statistics_reads_the_mode(mode):
     assert len(lengths) >= 3
     assert [int(x) for x in native.length_queue] == lengths
     np.testing.assert_allclose(native.return_queue, returns, rtol=0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("mode", MODES, ids=[m.name for m in MODES])
+def test_a_numerical_failure_row_as_sync_vector_env(mode):
+    """Row 0 diverges under full opposite torques (the flexible plant, as in
+    tests/test_failure.py) and ends flagged; the other rows stand still. The failed row's info
+    holds only its errors (the masks of the rest are False), as SyncVectorEnv assembles it."""
+    kw = {"plant": "flexible", "robot": "fierro_lewis", "max_error": 1e9, "duration": 6.0}
+    native, sync = _pair("nh_envs/Tracking-v0", kw, mode)
+    oa, ia = native.reset(seed=5)
+    ob, ib = sync.reset(seed=5)
+    np.testing.assert_array_equal(oa, ob)
+    act = np.zeros((N, 2), dtype=np.float32)
+    act[0] = (1.0, -1.0)
+    failed_at = None
+    for t in range(320):
+        out_a, out_b = native.step(act), sync.step(act)
+        _same_step(out_a, out_b, f"{mode.name} step {t}")
+        if out_b[4]["numerical_failure"].any() or (
+            "final_info" in out_b[4] and out_b[4]["final_info"]["numerical_failure"].any()
+        ):
+            failed_at = t
+            break
+    assert failed_at is not None, "row 0 must diverge"
+    if mode is AutoresetMode.SAME_STEP:  # only row 0 ended: its final info has its errors only
+        final = out_a[4]["final_info"]
+        assert "measurement" not in final and final["_position_error"].tolist() == [1, 0, 0]
+    else:
+        info = out_a[4]
+        assert info["_measurement"].tolist() == [False, True, True]
+        assert info["_position_error"].all()

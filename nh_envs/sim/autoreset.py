@@ -149,9 +149,14 @@ def _full(values: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
 def scatter_rows(rows: Mapping[str, Any], idx: np.ndarray, n: int) -> dict[str, Any]:
     """A batched info of ``n`` rows holding the rows' infos ``rows`` (``len(idx)`` rows, masks
     included) at ``idx``: what ``SyncVectorEnv`` gives when only the sub-envs ``idx`` report
-    (zeros, False or None and masks False elsewhere)."""
+    (zeros, False or None and masks False elsewhere; a key none of them reports is left out)."""
     out: dict[str, Any] = {}
     for key, value in rows.items():
+        mask = rows.get(f"_{key}") if not key.startswith("_") else None
+        if mask is not None and not np.any(mask):  # no row reports it: left out, mask too
+            continue
+        if key.startswith("_") and key[1:] in rows and not np.any(value):
+            continue
         if isinstance(value, Mapping):
             out[key] = scatter_rows(value, idx, n)
         else:
