@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from typing import Any
 
 import gymnasium as gym
 import pytest
@@ -31,7 +32,8 @@ def _phrase(name: str) -> str:
 
 
 def _reference_keys(name: str) -> list[str]:
-    return sorted(f.name for f in dataclasses.fields(REFERENCES[name]) if f.init)
+    cls: Any = REFERENCES[name]  # a dataclass
+    return sorted(f.name for f in dataclasses.fields(cls) if f.init)
 
 
 def _check_env_message(env_id: str, message: str) -> None:
