@@ -98,9 +98,10 @@ def with_masks(info: Mapping[str, Any], mask: np.ndarray) -> dict[str, Any]:
     """A batched ``info`` without masks, with Gymnasium's mask ``"_k"`` = ``mask`` next to every
     key ``k`` (recursively; a copy of ``mask`` each)."""
     out: dict[str, Any] = {}
-    for key, value in info.items():
-        out[key] = with_masks(value, mask) if isinstance(value, Mapping) else value
-        out[f"_{key}"] = mask.copy()
+    copy = mask.copy
+    for key, value in info.items():  # dict, not the Mapping ABC: a cheap check at every step
+        out[key] = with_masks(value, mask) if isinstance(value, dict) else value
+        out["_" + key] = copy()
     return out
 
 
