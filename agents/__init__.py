@@ -8,6 +8,8 @@ trained or loaded.
   its arguments and configs are :mod:`agents.config`, the algorithms :mod:`agents.algorithms`
 * ``agents.load(path_or_name)`` -> :class:`agents.load.AgentPolicy` (SB3's ``predict``,
   ``observation_mode = "task"``, ``tasks``, ``wrap_env`` for residual agents)
+* ``agents.load(name, seed=k)``: training seed ``k`` of a shipped agent; ``agents.seeds(name)``
+  -> ``{seed: directory}`` of the seeds it ships (``agents/pretrained/<name>/seeds/<k>/``)
 * ``agents.shipped()`` -> ``{name: directory}`` of the agents under ``agents/pretrained/``
 * ``agents.ResidualWrapper(env, baseline="backstepping", scale=0.3)`` (:mod:`agents.residual`)
 * ``agents.NativeVecEnv(env_id, n_envs, seed=None, **env_kwargs)``: nh-envs' batched vector env
@@ -18,10 +20,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from .load import AgentLoadError, AgentPolicy, load, shipped
+from .load import AgentLoadError, AgentPolicy, load, seeds, shipped
 
 __all__ = [
     "load",
+    "seeds",
     "shipped",
     "train",
     "TrainArgs",

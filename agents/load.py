@@ -8,6 +8,11 @@ An agent directory (what ``nh-envs train --out DIR`` writes, and every shipped a
     obs_normalization.npz  the observation-normalisation statistics (if the agent normalises)
     learning_curve.png     the learning curve
 
+A shipped agent trained with several seeds also holds every seed, each a full agent
+directory, under ``seeds/<k>/`` (``benchmarks/agent_seeds.py ship`` writes them); the top
+directory is the median seed, so ``load(name)`` returns it and ``load(name, seed=k)`` any
+other (:func:`seeds`).
+
 Reading it runs no code the files could hold. An agent in the older, pickle-based files
 (SB3's ``model.zip``, ``vecnormalize.pkl``: unpickling them runs any code they hold) is
 refused with an :class:`AgentLoadError` that says so; it loads only with
@@ -43,6 +48,8 @@ __all__ = [
     "AgentLoadError",
     "load",
     "shipped",
+    "seeds",
+    "SEEDS_DIR",
     "read_card",
     "PRETRAINED_DIR",
     "CARD_FORMAT",
@@ -54,6 +61,8 @@ PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
 AGENT_FILES = (CARD_FILE, "model.safetensors", "model.zip")
 #: pickle-based files given on their own: refused, naming the risk
 PICKLE_SUFFIXES = (".zip", ".pkl", ".pickle", ".pt", ".pth")
+#: the folder of a shipped agent that holds every training seed (``seeds/<k>/``)
+SEEDS_DIR = "seeds"
 
 
 def shipped() -> dict[str, Path]:
@@ -65,6 +74,23 @@ def shipped() -> dict[str, Path]:
         for p in sorted(PRETRAINED_DIR.iterdir())
         if p.is_dir() and (p / CARD_FILE).is_file()
     }
+
+
+def seeds(name: str) -> dict[int, Path]:
+    """A shipped agent's training seeds: seed -> agent directory (``seeds/<k>/`` with a
+    card.json), in seed order; empty if it ships its median seed only."""
+    ships = shipped()
+    if name not in ships:
+        raise AgentLoadError(f"{name}: not a shipped agent; shipped: {sorted(ships)}")
+    root = ships[name] / SEEDS_DIR
+    if not root.is_dir():
+        return {}
+    found = {
+        int(p.name): p
+        for p in root.iterdir()
+        if p.is_dir() and p.name.isdigit() and (p / CARD_FILE).is_file()
+    }
+    return dict(sorted(found.items()))
 
 
 def clone_policy(policy: Any) -> Any:
@@ -191,9 +217,14 @@ def _resolve(path_or_name: str | os.PathLike[str]) -> Path:
 
 
 def load(
-    path_or_name: str | os.PathLike[str], device: str = "cpu", *, trust_pickle: bool = False
+    path_or_name: str | os.PathLike[str],
+    device: str = "cpu",
+    *,
+    trust_pickle: bool = False,
+    seed: int | None = None,
 ) -> AgentPolicy:
-    """Load an agent directory or a shipped agent by name (module docstring).
+    """Load an agent directory or a shipped agent by name (module docstring); ``seed``: that
+    training seed of a shipped agent (:func:`seeds`) instead of its median one.
 
     ``trust_pickle=True`` also loads an agent in the pickle-based files: unpickling runs any
     code the files hold (arbitrary code execution), so pass it only for files you trust.
@@ -201,7 +232,16 @@ def load(
     import torch
 
     torch.set_num_threads(1)
-    directory = _resolve(path_or_name)
+    if seed is None:
+        directory = _resolve(path_or_name)
+    else:
+        name = os.fspath(path_or_name)
+        have = seeds(name)
+        if seed not in have:
+            raise AgentLoadError(
+                f"{name}: no training seed {seed!r}; shipped seeds: {sorted(have) or 'none'}"
+            )
+        directory = have[seed]
     if not (directory / CARD_FILE).is_file() and (directory / "model.zip").is_file():
         from .legacy import PICKLE_RISK
 

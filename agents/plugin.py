@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .load import AGENT_FILES, PICKLE_SUFFIXES, load, shipped
+from .load import AGENT_FILES, PICKLE_SUFFIXES, load, seeds, shipped
 
 __all__ = ["AgentFactory", "AgentsPlugin", "plugin"]
 
@@ -61,6 +61,8 @@ class AgentFactory:
     observation_mode: str = "task"
     tasks: tuple[str, ...] | None = None
     trust_pickle: bool = False  # a pickle-based agent may be loaded (agents.legacy)
+    policy_name: str = ""  # a training seed's factory: the agent's name in the tables
+    training_seed: int | None = None  # the training seed (card.json ``seed``)
     kind = "agent"
 
     @classmethod
@@ -75,6 +77,28 @@ class AgentFactory:
             None if tasks is None else tuple(tasks),
             bool(trust_pickle),
         )
+
+    def seed_factories(self) -> list[AgentFactory]:
+        """One factory per shipped training seed, the median (shipped) seed first; the agent
+        itself if it ships no seeds (nh_envs.bench.seeds)."""
+        if self.source != self.name or self.name not in shipped():
+            return [self]
+        have = seeds(self.name)
+        if not have:
+            return [self]
+        median = _loaded(self.source).card.get("shipped_seed")
+        order = sorted(have, key=lambda k: (k != median, k))
+        return [
+            AgentFactory(
+                f"{self.name}@{k}",
+                str(have[k]),
+                self.observation_mode,
+                self.tasks,
+                policy_name=self.name,
+                training_seed=k,
+            )
+            for k in order
+        ]
 
     def build(self, env: Any) -> Any:
         cached = _loaded(self.source, self.trust_pickle)

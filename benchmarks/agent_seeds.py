@@ -9,12 +9,17 @@ per-seed learning curves (mean ± range).
 ``ship``: every RUN_DIR is one ``nh-envs train --out RUN_DIR`` run of the same config with a
 different ``--seed``. The headline of a run is the mean over its evaluation scenarios of
 ``rmse_pos_ss`` (the leaderboard's metric); the run whose headline is the median is copied to
-``agents/pretrained/NAME`` (not the best), and its card gains
+``agents/pretrained/NAME`` (not the best), every run is copied to
+``agents/pretrained/NAME/seeds/<seed>/`` (a full safe agent directory each: ``agents.load(NAME,
+seed=k)``, and the bench evaluates them all), and the top card gains
 
 * ``seeds``: ``{seed: {scenario: {rmse_pos_ss, torque_rate, failed}}}`` of every run's
   ``final_eval`` and the ``headline`` per seed,
 * ``shipped_seed``: the median seed, and ``seed_histories.json`` holds every seed's
   ``eval_history`` (what ``plot`` reads).
+
+Every card written (top and seeds) records ``tuned_on_split: "dev"``: the split its config,
+penalties and gains were chosen on (docs/benchmarks.md, "Splits": nothing is chosen on test).
 
 ``pin`` records, for each NAME, 256 observations of the shipped agent's own rollout (its card's
 env, seed 0) and its deterministic actions on them in ``tests/data/shipped_agent_actions.npz``
@@ -44,6 +49,10 @@ PRETRAINED = Path(__file__).resolve().parent.parent / "agents" / "pretrained"
 FIXTURE = Path(__file__).resolve().parent.parent / "tests" / "data" / "shipped_agent_actions.npz"
 N_PIN = 256
 HEADLINE = ("rmse_pos_ss", "torque_rate", "failed")
+#: the files of an agent directory that ship (the learning curve at the top only)
+AGENT_FILES = ("model.safetensors", "obs_normalization.npz")
+#: the split every shipped config was chosen on (docs/benchmarks.md, "Splits")
+TUNED_ON = "dev"
 
 
 def headline(card: dict[str, Any]) -> float:
@@ -59,9 +68,20 @@ def ship(name: str, runs: list[Path], dest_root: Path = PRETRAINED) -> Path:
     if dest.exists():
         shutil.rmtree(dest)
     dest.mkdir(parents=True)
-    for f in ("model.safetensors", "obs_normalization.npz", "learning_curve.png"):
+    for f in (*AGENT_FILES, "learning_curve.png"):
         if (median_dir / f).is_file():
             shutil.copy2(median_dir / f, dest / f)
+    for run, c in cards:
+        sd = dest / "seeds" / str(int(c["seed"]))
+        if sd.exists():
+            raise SystemExit(f"two runs have seed {c['seed']}: {run} and another")
+        sd.mkdir(parents=True)
+        for f in AGENT_FILES:
+            if (run / f).is_file():
+                shutil.copy2(run / f, sd / f)
+        own = {k: v for k, v in c.items() if k != "eval_history"}  # the history: top only
+        own.update(name=name, tuned_on_split=TUNED_ON)
+        (sd / "card.json").write_text(json.dumps(own, indent=2) + "\n")
     seeds = {}
     histories = {}
     for _, c in sorted(cards, key=lambda rc: rc[1]["seed"]):
@@ -78,6 +98,7 @@ def ship(name: str, runs: list[Path], dest_root: Path = PRETRAINED) -> Path:
     median["name"] = name
     median["seeds"] = seeds
     median["shipped_seed"] = median["seed"]
+    median["tuned_on_split"] = TUNED_ON
     median["seed_selection"] = (
         "the median of the seeds' headline (mean rmse_pos_ss over the evaluation scenarios), "
         "not the best"

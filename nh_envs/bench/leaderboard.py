@@ -7,10 +7,15 @@
 written to ``episodes.jsonl`` as they finish, :mod:`nh_envs.bench.results_store`),
 :func:`aggregate` turns the episodes into one :class:`Entry` per
 (scenario, policy): the mean and a 95 % bootstrap interval over the seeds of every metric, and
-the policy's rank in the scenario. Ranking (docs/benchmarks.md: ``rmse_pos_ss`` is the headline):
-among the policies that can run the scenario, fewer failed episodes first, then the smaller
-mean ``rmse_pos_ss``; ties share the average rank. The summary gives each policy's mean rank
-over the scenarios it was ranked in (with that count, its wins and its failed episodes).
+the IQM of ``rmse_pos_ss`` with its stratified-bootstrap interval over every run (training
+seed × evaluation seed: a learned policy's name expands to its shipped training seeds,
+:mod:`nh_envs.bench.seeds`), and the policy's rank in the scenario. Ranking
+(docs/benchmarks.md, "The protocol"; :mod:`nh_envs.bench.protocol`): among the policies that can
+run the scenario, one ranks above another only if it is *clearly* better: fewer failed
+episodes, or an IQM ``rmse_pos_ss`` lower by more than the tracking resolution with a 95 %
+interval of the difference that excludes zero; otherwise they tie and share the average rank.
+The summary gives each policy's mean rank over the scenarios it was ranked in (with that count,
+its wins, clear of every other policy, and its failed episodes).
 Policies that cannot run a scenario appear as ``n/a``; a policy that raised appears as
 ``error`` with its message (and ``nh-envs bench`` exits non-zero).
 """
@@ -26,7 +31,11 @@ from typing import Any
 
 from ..evaluation import EpisodeResult, iter_jobs
 from ..evaluation import metrics as _m
+from . import seeds as _seeds
+from . import stats as _stats
 from .backends import LocalBackend, execute
+from .protocol import Cell, rank_cells
+from .reference import ZeroTorque, reference_errors
 from .suites import Scenario
 
 __all__ = [
@@ -58,6 +67,12 @@ class Entry:
     stats: dict[str, tuple[float, float, float]] = field(default_factory=dict)
     rank: float = math.nan
     reason: str = ""
+    #: every run's ``rmse_pos_ss`` (training seed × episode, in that order) [m]
+    values: tuple[float, ...] = ()
+    #: the training seed of each run (``None``: a policy without training seeds)
+    training_seeds: tuple[int | None, ...] = ()
+    #: the IQM of ``values`` and its 95 % stratified-bootstrap interval [m]
+    iqm: tuple[float, float, float] = (math.nan, math.nan, math.nan)
 
     @property
     def ranked(self) -> bool:
@@ -73,6 +88,8 @@ class BenchResult:
     entries: list[Entry]
     wall_time_s: float
     notes: list[str] = field(default_factory=list)
+    #: the weak reference of the normalized score per scenario [m] (:mod:`.reference`)
+    reference: dict[str, float] = field(default_factory=dict)
 
     @property
     def errors(self) -> list[EpisodeResult]:
@@ -93,7 +110,9 @@ def aggregate(
     entries = []
     for sc in scenarios:
         for pol in policies:
-            eps = sorted(by.get((sc.name, pol), []), key=lambda e: e.seed)
+            eps = sorted(
+                by.get((sc.name, pol), []), key=lambda e: (e.training_seed or 0, e.seed)
+            )
             errs = [e for e in eps if e.status == "error"]
             runs = [e for e in eps if e.applicable]
             if errs:
@@ -109,6 +128,13 @@ def aggregate(
                     for k in _m.METRICS
                 }
                 fails = [e for e in runs if e.status == "failed"]
+                values = tuple(float(e.metrics[_m.HEADLINE]) for e in runs)
+                finite = [v if math.isfinite(v) else math.inf for v in values]
+                iqm = (
+                    _stats.iqm_estimate([finite], seed=boot_seed).as_tuple()
+                    if all(math.isfinite(v) for v in finite)
+                    else (math.inf, math.inf, math.inf)
+                )
                 entries.append(
                     Entry(
                         sc.name,
@@ -119,33 +145,27 @@ def aggregate(
                         len(fails),
                         stats,
                         reason=fails[0].reason if fails else "",
+                        values=values,
+                        training_seeds=tuple(e.training_seed for e in runs),
+                        iqm=iqm,
                     )
                 )
     rank_entries(entries)
     return entries
 
 
-def _rank_key(e: Entry) -> tuple[float, float]:
-    v = e.stats[_m.HEADLINE][0]
-    return e.failed / max(e.episodes, 1), (v if math.isfinite(v) else math.inf)
-
-
-def rank_entries(entries: Sequence[Entry]) -> None:
-    """Set ``Entry.rank`` per scenario (module docstring); unranked entries keep NaN."""
+def rank_entries(entries: Sequence[Entry], seed: int = 0) -> None:
+    """Set ``Entry.rank`` per scenario (module docstring; :func:`nh_envs.bench.protocol.
+    rank_cells`); unranked entries keep NaN."""
     scen: dict[str, list[Entry]] = {}
     for e in entries:
         if e.status == "ok":
             scen.setdefault(e.scenario, []).append(e)
     for group in scen.values():
-        group.sort(key=_rank_key)
-        i = 0
-        while i < len(group):
-            j = i
-            while j + 1 < len(group) and _rank_key(group[j + 1]) == _rank_key(group[i]):
-                j += 1
-            for k in range(i, j + 1):
-                group[k].rank = (i + j) / 2.0 + 1.0
-            i = j + 1
+        cells = [Cell(e.policy, e.values, e.failed) for e in group]
+        ranks = rank_cells(cells, seed=seed)
+        for e in group:
+            e.rank = ranks[e.policy]
 
 
 def summary(entries: Sequence[Entry], policies: Sequence[str]) -> list[dict[str, Any]]:
@@ -228,21 +248,27 @@ def run_bench(
     backend: Any = None,
     store: Any = None,
     rerun_series: bool = True,
+    reference: bool = True,
 ) -> BenchResult:
     """Evaluate every policy on every scenario and seed; errors are recorded, not raised.
 
     ``backend`` (:mod:`nh_envs.bench.backends`; default ``LocalBackend(n_jobs)``) runs the
     episodes; a ``store`` (:class:`~nh_envs.bench.results_store.ResultsStore`) gets each one as
     it finishes, and the episodes it already holds are not run again (``rerun_series``: except
-    the first seed of each pair, whose time series the plots need).
+    the first seed of each pair, whose time series the plots need). A policy with training
+    seeds runs every seed (:mod:`nh_envs.bench.seeds`); with ``reference`` the zero-torque
+    reference of the normalized score runs too (:mod:`nh_envs.bench.reference`).
     """
     names = [p.name for p in policies]
     if len(set(names)) != len(names):
         raise ValueError(f"policy names repeat: {names}")
     t0 = time.perf_counter()
-    jobs = iter_jobs(scenarios, policies, keep_series="first")
+    runs = _seeds.expand(policies)  # every training seed of a learned policy
+    jobs = _seeds.series_jobs(iter_jobs(scenarios, runs, keep_series="first"), runs)
+    if reference:  # the normalized score's weak reference, beside the policies
+        jobs += iter_jobs(scenarios, [ZeroTorque()], keep_series="none")
     run_on = backend if backend is not None else LocalBackend(n_jobs)
-    episodes = execute(jobs, run_on, store, progress, rerun_series)
+    episodes = _seeds.relabel(jobs, execute(jobs, run_on, store, progress, rerun_series))
     notes = list(notes)
     if store is not None and store.restored:
         notes.append(
@@ -258,4 +284,5 @@ def run_bench(
         entries,
         time.perf_counter() - t0,
         list(notes),
+        reference_errors(episodes),
     )

@@ -6,7 +6,11 @@ a killed driver or machine) leaves every episode that finished, and at most one 
 line, which the reader skips (and :class:`ResultsStore` cuts off before it appends). A line::
 
     {"format": 1, "job": "<hash>", "scenario": "circle", "policy": "backstepping",
-     "seed": 1000, "status": "ok", "steps": 1500, "reason": "", "metrics": {"rmse_pos": ...}}
+     "seed": 1000, "training_seed": null, "status": "ok", "steps": 1500, "reason": "",
+     "metrics": {"rmse_pos": ...}}
+
+``policy`` is the policy's name in the tables; ``training_seed`` the training seed of a
+learned policy's run (``null`` for a policy without seeds: :mod:`nh_envs.bench.seeds`).
 
 Floats are written by ``repr``, so they read back bit for bit; a non-finite metric is the string
 ``"nan"``, ``"inf"`` or ``"-inf"`` (the file stays standard JSON). ``job`` is a hash of what the
@@ -58,8 +62,9 @@ def to_record(job: Job, res: EpisodeResult) -> dict[str, Any]:
         "format": FORMAT,
         "job": job_key(job),
         "scenario": res.scenario,
-        "policy": res.policy,
+        "policy": getattr(job.spec, "policy_name", None) or res.policy,
         "seed": int(res.seed),
+        "training_seed": getattr(job.spec, "training_seed", None),
         "status": res.status,
         "steps": int(res.steps),
         "reason": res.reason,
@@ -79,6 +84,7 @@ def from_record(rec: dict[str, Any]) -> EpisodeResult:
         None,
         rec["reason"],
         int(rec["steps"]),
+        rec.get("training_seed"),
     )
 
 

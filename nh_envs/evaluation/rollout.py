@@ -66,6 +66,7 @@ class EpisodeResult:
     series: dict[str, np.ndarray] | None = None
     reason: str = ""  # why it failed / is not applicable / raised
     steps: int = 0
+    training_seed: int | None = None  # a learned policy's training seed (None: not one)
 
     @property
     def applicable(self) -> bool:
@@ -77,6 +78,7 @@ class EpisodeResult:
             "scenario": self.scenario,
             "policy": self.policy,
             "seed": self.seed,
+            "training_seed": self.training_seed,
             "status": self.status,
             "steps": self.steps,
         }

@@ -133,10 +133,14 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     for n in notes:
         print(f"note: {n}", file=sys.stderr)
     n_jobs = args.n_jobs
-    n_eps = sum(len(sc.seeds) for sc in scenarios) * len(specs)
+    from ..seeds import expand
+
+    runs = len(expand(specs)) + 1  # every training seed, and the zero-torque reference
+    n_eps = sum(len(sc.seeds) for sc in scenarios) * runs
     print(
         f"bench: suite {args.suite!r}: {len(scenarios)} scenarios x {len(specs)} policies "
-        f"({', '.join(s.name for s in specs)}), {n_eps} episodes on {n_jobs} process(es)",
+        f"({', '.join(s.name for s in specs)}; {runs - 1} with every training seed, and the "
+        f"zero-torque reference), {n_eps} episodes on {n_jobs} process(es)",
         file=sys.stderr,
     )
     bar = progress_bar(n_eps, "episodes", "ep")

@@ -1,0 +1,110 @@
+"""The interval estimates of nh_envs.bench.stats on synthetic data with known answers, checked
+against rliable's formulas (scipy's trim_mean and Mann-Whitney U), and the protocol's ranks."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats as sps
+
+from nh_envs.bench import protocol, stats
+
+
+def test_iqm_of_a_known_sample():
+    # 8 values: the middle 4 after cutting 2 from each end -> mean(2, 3, 4, 5) = 3.5
+    assert stats.iqm([100.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, -50.0]) == pytest.approx(3.5)
+    assert stats.iqm([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]) == pytest.approx(4.5)
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 3, 5, 10, 37):
+        x = rng.lognormal(size=n)
+        assert stats.iqm(x) == pytest.approx(sps.trim_mean(x, 0.25), rel=1e-12)
+
+
+def test_iqm_rows():
+    x = np.arange(24.0).reshape(3, 8)
+    assert np.allclose(stats.iqm(x, axis=1), [3.5, 11.5, 19.5])
+
+
+def test_ci_coverage_on_a_simulated_distribution():
+    """The 95 % interval of the IQM covers the true IQM of a normal population (its mean) in
+    ≈ 95 % of repetitions. 400 repetitions: the binomial standard error of the coverage is
+    sqrt(0.95 · 0.05 / 400) = 1.1 %; percentile intervals of n = 3 × 20 runs undercover by a
+    few percent (Agarwal et al. 2021, App. A.1), so the band is [0.88, 0.99]."""
+    rng = np.random.default_rng(0)
+    reps, hits = 400, 0
+    for r in range(reps):
+        tasks = [rng.normal(loc=1.0, scale=0.3, size=20) for _ in range(3)]
+        est = stats.iqm_estimate(tasks, n_boot=500, seed=r)
+        hits += est.lo <= 1.0 <= est.hi
+    assert 0.88 <= hits / reps <= 0.99
+
+
+def test_probability_of_improvement_known_answers():
+    rng = np.random.default_rng(1)
+    x = [rng.normal(size=200) for _ in range(3)]
+    # identical distributions (the same runs): exactly 0.5, ties counting a half
+    assert stats.probability_of_improvement(x, x) == pytest.approx(0.5)
+    # disjoint: 1 and 0
+    y = [t + 100.0 for t in x]
+    assert stats.probability_of_improvement(y, x) == 1.0
+    assert stats.probability_of_improvement(x, y) == 0.0
+    # independent draws of one distribution: the interval holds 0.5
+    z = [rng.normal(size=200) for _ in range(3)]
+    est = stats.poi_estimate(x, z, n_boot=500)
+    assert est.lo < 0.5 < est.hi
+    # rliable's formula: the mean over tasks of U / (n m)
+    a = [rng.normal(size=7), rng.normal(size=11)]
+    b = [rng.normal(0.5, size=5), rng.normal(-0.2, size=9)]
+    u = [sps.mannwhitneyu(p, q, alternative="greater").statistic / (p.size * q.size) for p, q in zip(a, b)]
+    assert stats.probability_of_improvement(a, b) == pytest.approx(np.mean(u), rel=1e-12)
+
+
+def test_performance_profile_and_stratified_bootstrap():
+    tasks = [np.array([0.1, 0.2, 0.3, 0.4]), np.array([0.5, 0.6])]
+    prof, lo, hi = stats.performance_profile(tasks, [0.0, 0.25, 0.55, 1.0], n_boot=200)
+    assert np.allclose(prof, [1.0, (0.5 + 1.0) / 2, 0.5 / 2, 0.0])
+    assert np.all(lo <= prof + 1e-12) and np.all(prof <= hi + 1e-12)
+    # a task's runs are resampled within the task only: a constant task stays constant
+    reps = stats.stratified_bootstrap([np.ones(5), np.full(5, 3.0)], np.mean, n_boot=100)
+    assert np.allclose(reps, 2.0)
+    with pytest.raises(ValueError, match="tasks"):
+        stats.iqm_estimate([[]])
+
+
+def test_score_rule():
+    r, ref = protocol.RESOLUTION, 1.0
+    assert protocol.score(ref, False, ref) == 0.0
+    assert protocol.score(10 * ref, False, ref) == 0.0  # clipped
+    assert protocol.score(r, False, ref) == 1.0
+    assert protocol.score(r / 100, False, ref) == 1.0  # below the resolution: clipped
+    assert protocol.score(1e-2, False, ref) == pytest.approx(0.5)  # halfway in decades
+    assert protocol.score(1e-3, True, ref) == 0.0  # failed
+    assert math.isnan(protocol.score(1e-3, False, math.nan))
+
+
+def _cell(name, errors, failed=0):
+    return protocol.Cell(name, tuple(errors), failed)
+
+
+def test_a_tie_below_the_resolution_gives_equal_ranks():
+    rng = np.random.default_rng(2)
+    a = _cell("a", 2.30e-8 + 1e-10 * rng.random(10))
+    b = _cell("b", 2.19e-8 + 1e-10 * rng.random(10))  # smaller, consistently, by nanometres
+    c = _cell("c", 5e-3 + 1e-5 * rng.random(10))  # clearly worse
+    ranks = protocol.rank_cells([a, b, c])
+    assert ranks["a"] == ranks["b"] == 1.5 and ranks["c"] == 3.0
+    assert not protocol.clearly_better(b, a) and protocol.clearly_better(a, c)
+
+
+def test_overlapping_intervals_do_not_rank():
+    rng = np.random.default_rng(4)
+    a = _cell("a", rng.normal(5e-3, 2e-3, size=6).clip(1e-4))
+    b = _cell("b", rng.normal(5.3e-3, 2e-3, size=6).clip(1e-4))  # gap > resolution, CIs overlap
+    assert protocol.rank_cells([a, b]) == {"a": 1.5, "b": 1.5}
+    # separated, above the resolution: ranked; fewer failures rank first
+    d = _cell("d", [1e-3] * 4)
+    e = _cell("e", [3e-3] * 4)
+    assert protocol.rank_cells([d, e]) == {"d": 1.0, "e": 2.0}
+    assert protocol.rank_cells([_cell("d", [1e-3] * 4, 1), e]) == {"d": 2.0, "e": 1.0}
