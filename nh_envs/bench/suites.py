@@ -474,6 +474,12 @@ def _default() -> list[Scenario]:
 #: suite name -> a function returning its rows (so PYMUNK_SCENARIOS edits are picked up)
 SUITES: dict[str, Any] = {"default": _default, "smoke": lambda: list(SMOKE_SCENARIOS)}
 
+# -- the splits (docs/benchmarks.md, "Splits"): dev (the default suite) is for every choice,
+# test (new instances, benchmarks/make_test_split.py, drawn once) for the headline only
+SUITE_DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "suite_data")
+SUITES["dev"] = lambda: SUITES["default"]()
+SUITES["test"] = lambda: load_suite(os.path.join(SUITE_DATA, "test.yaml"))
+
 
 def suite_names() -> list[str]:
     return sorted(SUITES)
