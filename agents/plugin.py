@@ -122,6 +122,11 @@ class AgentsPlugin:
         _require_rl()
         return AgentFactory.of(name, name)
 
+    def training_seeds(self, name: str) -> list[int]:
+        """The training seeds a shipped agent ships (``seeds/<k>/``); ``[]`` if only its
+        median seed (``nh-envs list`` shows the count)."""
+        return sorted(seeds(name))
+
     def load(self, path: str, trust_pickle: bool = False) -> AgentFactory | None:
         """An agent directory (or its card.json / model.safetensors); ``None`` for other paths.
 

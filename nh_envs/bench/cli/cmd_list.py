@@ -41,7 +41,18 @@ def _groups() -> list[tuple[str, bool, list[Any], str]]:
                 )
             out.append((p.group, True, entries, ""))
         else:
-            out.append((p.group, False, p.names(), ""))
+            counts = p.hook("training_seeds")  # optional: {name: training seeds shipped}
+            if counts is None:
+                out.append((p.group, False, p.names(), ""))
+            else:
+                out.append(
+                    (
+                        p.group,
+                        False,
+                        [{"name": n, "training_seeds": len(counts(n))} for n in p.names()],
+                        "",
+                    )
+                )
     return out
 
 
@@ -72,6 +83,10 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
                     f"  {b['name']:24s} tasks={','.join(b['tasks'])}  "
                     f"observation={b['observation_mode']}"
                 )
+            elif isinstance(b, dict):
+                k = b["training_seeds"]
+                seeds = f"{k} training seeds" if k else "1 training seed (the median)"
+                print(f"  {b['name']:24s} {seeds}")
             else:
                 print(f"  {b}")
     print("suites:")
