@@ -45,12 +45,23 @@ __all__ = [
     "episode_scores",
     "clearly_better",
     "rank_cells",
+    "standing",
+    "PERTURBED_GROUPS",
+    "is_learned",
 ]
 
 #: the tracking resolution [m]: errors below it tie (module docstring)
 RESOLUTION = 1e-4
 #: the weak reference of the normalized score (score 0)
 REFERENCE_POLICY = "zero_torque"
+#: the suite groups where the plant or the sensors differ from the nominal model
+PERTURBED_GROUPS = ("slip", "payload", "geometry", "disturbance", "noise", "actuation")
+
+
+def is_learned(spec: object) -> bool:
+    """Whether a policy factory is a learned agent (``kind == "agent"``, what the agents'
+    plugin declares) rather than a classical law."""
+    return getattr(spec, "kind", "") == "agent"
 
 
 def score(error: float, failed: bool, reference: float, resolution: float = RESOLUTION) -> float:
@@ -120,10 +131,10 @@ def clearly_better(
     return lo > 0.0
 
 
-def rank_cells(
+def standing(
     cells: Sequence[Cell], *, resolution: float = RESOLUTION, seed: int = 0
-) -> dict[str, float]:
-    """``{policy: rank}`` of one scenario's cells (module docstring)."""
+) -> dict[str, tuple[int, int]]:
+    """``{policy: (clearly better others, tied others)}`` in one scenario."""
     names = [c.policy for c in cells]
     if len(set(names)) != len(names):
         raise ValueError(f"policy names repeat in one scenario: {names}")
@@ -134,7 +145,7 @@ def rank_cells(
         for b in cells
         if a is not b
     }
-    ranks = {}
+    out = {}
     for c in cells:
         above = sum(better[(o.policy, c.policy)] for o in cells if o is not c)
         tied = sum(
@@ -142,5 +153,13 @@ def rank_cells(
             for o in cells
             if o is not c
         )
-        ranks[c.policy] = 1.0 + above + 0.5 * tied
-    return ranks
+        out[c.policy] = (above, tied)
+    return out
+
+
+def rank_cells(
+    cells: Sequence[Cell], *, resolution: float = RESOLUTION, seed: int = 0
+) -> dict[str, float]:
+    """``{policy: rank}`` of one scenario's cells (module docstring)."""
+    st = standing(cells, resolution=resolution, seed=seed)
+    return {p: 1.0 + above + 0.5 * tied for p, (above, tied) in st.items()}

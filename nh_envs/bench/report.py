@@ -1,4 +1,5 @@
-"""The leaderboard's files (``nh-envs bench``): leaderboard.csv, leaderboard.md, run.json, plots.
+"""The leaderboard's files (``nh-envs bench``): leaderboard.csv, leaderboard.md, run.json,
+aggregate.csv, aggregate.md (:mod:`nh_envs.bench.aggregates`) and plots.
 
 :func:`write_results` writes a :class:`~nh_envs.bench.leaderboard.BenchResult` into a folder in
 this order: the CSV and run.json first, then the plots, then the Markdown (so a plotting
@@ -18,7 +19,10 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from ..evaluation import metrics as _m
+from . import aggregates as _agg
+from .aggregate_plots import PLOT_FILES as _AGG_PLOTS
 from .leaderboard import LEADERBOARD_METRICS, BenchResult, Entry, sim_to_sim_gap, summary
+from .protocol import RESOLUTION
 
 __all__ = ["write_csv", "write_markdown", "write_run_json", "write_results", "result_files"]
 
@@ -64,7 +68,8 @@ def write_csv(entries: Sequence[Entry], path: str) -> None:
     cols = ["scenario", "group", "policy", "status", "rank", "episodes", "failed"]
     for k in _m.METRICS:
         cols += [f"{k}_mean", f"{k}_lo", f"{k}_hi"]
-    cols.append("reason")
+    cols += [f"{_m.HEADLINE}_iqm", f"{_m.HEADLINE}_iqm_lo", f"{_m.HEADLINE}_iqm_hi"]
+    cols += ["training_seeds", "reason"]
     with open(path, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(cols)
@@ -81,6 +86,8 @@ def write_csv(entries: Sequence[Entry], path: str) -> None:
             for k in _m.METRICS:
                 st = e.stats.get(k)
                 row += ["", "", ""] if st is None else [repr(v) for v in st]
+            row += [repr(v) for v in e.iqm] if e.status == "ok" else ["", "", ""]
+            row.append(len({s for s in e.training_seeds if s is not None}) or "")
             row.append(e.reason)
             w.writerow(row)
 
@@ -97,11 +104,16 @@ def write_markdown(res: BenchResult, path: str, command: str, plots: Sequence[st
         f"# nh-envs leaderboard: suite `{res.suite}`",
         "",
         f"Produced by `{command}` in {res.wall_time_s:.0f} s. "
-        f"{len(res.scenarios)} scenarios × {len(names)} policies, one episode per seed "
-        f"(seeds {seeds[0]}-{seeds[-1]}); mean over the seeds with a 95 % bootstrap interval.",
-        f"Ranked per scenario on `{_m.HEADLINE}` (RMS position error over the last 25 % of "
-        "the episode), after the number of failed episodes (terminated early); ties share the "
-        "average rank. `n/a`: the policy cannot run the scenario.",
+        f"{len(res.scenarios)} scenarios × {len(names)} policies, one episode per evaluation "
+        f"seed (seeds {seeds[0]}-{seeds[-1]}) and, for a learned policy, per training seed; "
+        "a row pools every run. Ranked per scenario on the IQM of "
+        f"`{_m.HEADLINE}` (RMS position error over the last 25 % of the episode), after the "
+        "fraction of failed episodes (terminated early): a policy ranks above another only if "
+        f"its IQM is lower by more than the tracking resolution ({RESOLUTION * 1e3:g} mm) and "
+        "the 95 % interval of the difference excludes zero; otherwise they tie and share the "
+        "average rank (docs/benchmarks.md, \"The protocol\"). A win: clearly better than every "
+        "other policy. `n/a`: the policy cannot run the scenario. The interval estimates per "
+        f"group are in [{_agg.MD_NAME}]({_agg.MD_NAME}).",
         "",
     ]
     for note in res.notes:
@@ -124,7 +136,8 @@ def write_markdown(res: BenchResult, path: str, command: str, plots: Sequence[st
     cell = {(e.scenario, e.policy): e for e in res.entries}
     lines += [
         "",
-        f"## `{_m.HEADLINE}` [m] per scenario (mean; rank in brackets; F = failed episodes)",
+        f"## `{_m.HEADLINE}` [m] per scenario (IQM over every run; rank in brackets; "
+        "bold: a win; F = failed episodes)",
         "",
         "| scenario | group | " + " | ".join(names) + " |",
         "|---|---|" + "---:|" * len(names),
@@ -136,7 +149,7 @@ def write_markdown(res: BenchResult, path: str, command: str, plots: Sequence[st
             if e.status != "ok":
                 cells.append(e.status)
                 continue
-            txt = f"{_fmt(e.stats[_m.HEADLINE][0])} ({e.rank:g})"
+            txt = f"{_fmt(e.iqm[0])} ({e.rank:g})"
             if e.failed:
                 txt += f" F{e.failed}/{e.episodes}"
             cells.append(f"**{txt}**" if e.rank == 1.0 else txt)
@@ -160,7 +173,7 @@ def write_markdown(res: BenchResult, path: str, command: str, plots: Sequence[st
     head = [f"{k} [{_UNITS[k]}]" if k in _UNITS else k for k in LEADERBOARD_METRICS]
     lines += [
         "",
-        "## Every metric (mean [95 % interval] over the seeds)",
+        "## Every metric (mean [95 % interval] over every run)",
         "",
         "| scenario | policy | rank | " + " | ".join(head) + " |",
         "|---|---|---:|" + "---:|" * len(head),
@@ -183,6 +196,8 @@ def write_markdown(res: BenchResult, path: str, command: str, plots: Sequence[st
             lines.append(f"* `{e.scenario}` / `{e.policy}` ({what}): {_md_escape(e.reason)}")
     if plots:
         lines += ["", "## Plots", ""]
+        for f in _AGG_PLOTS:
+            lines += [f"![{f}]({p})" for p in plots if os.path.basename(p) == f]
         for metric in _BAR_METRICS:
             bars = [p for p in plots if os.path.basename(p) == f"{metric}.png"]
             lines += [f"![{metric} per scenario and policy]({p})" for p in bars]
@@ -287,6 +302,22 @@ def write_run_json(
         ],
         "notes": res.notes,
         "headline_metric": _m.HEADLINE,
+        # the protocol (docs/benchmarks.md): the split, every training seed, the resolution
+        "split": res.suite if res.suite in ("dev", "test") else (
+            "dev" if res.suite == "default" else None
+        ),
+        "training_seeds": {
+            p.name: sorted(
+                {
+                    e.training_seed
+                    for e in res.episodes
+                    if e.policy == p.name and e.training_seed is not None
+                }
+            )
+            for p in res.policies
+        },
+        "resolution_m": RESOLUTION,
+        "score_reference_m": res.reference,
     }
     with open(path, "w", encoding="utf-8") as fh:
         json.dump(doc, fh, indent=2, default=str)
@@ -297,8 +328,9 @@ def result_files(scenarios: Sequence[str], plots: bool = True) -> list[str]:
     """The paths, relative to ``out``, that :func:`write_results` may write for a suite with
     these scenario names (every plot a scenario can have): what ``nh-envs bench`` checks in
     ``--out`` before the run."""
-    files = [CSV_NAME, MD_NAME, RUN_NAME]
+    files = [CSV_NAME, MD_NAME, RUN_NAME, _agg.CSV_NAME, _agg.MD_NAME]
     if plots:
+        files += [f"{PLOTS_DIR}/{f}" for f in _AGG_PLOTS]
         files += [f"{PLOTS_DIR}/{sc}_{kind}.png" for sc in scenarios for kind in _PLOT_KINDS]
         files += [f"{PLOTS_DIR}/{metric}.png" for metric in _BAR_METRICS]
     return files
@@ -331,12 +363,26 @@ def write_results(
     }
     write_csv(res.entries, paths["csv"])
     write_run_json(res, paths["run"], command, argv, n_jobs)
+    agg = _agg.compute(res)
+    paths["aggregate_csv"] = os.path.join(out, _agg.CSV_NAME)
+    paths["aggregate_md"] = os.path.join(out, _agg.MD_NAME)
+    _agg.write_csv(agg, paths["aggregate_csv"])
+    agg_plots: list[str] = []
     if plots:
+        from .aggregate_plots import plot_aggregates
         from .plots import plot_bench
 
+        agg_plots = plot_aggregates(agg, res.entries, os.path.join(out, PLOTS_DIR))
         paths["plots"] = plot_bench(
             res, os.path.join(out, PLOTS_DIR), n_jobs=n_jobs, progress=progress
-        )
+        ) + agg_plots
     rel = [os.path.relpath(p, out) for p in paths["plots"]]
+    _agg.write_markdown(
+        agg,
+        paths["aggregate_md"],
+        suite=res.suite,
+        command=command,
+        plots=[os.path.relpath(p, out) for p in agg_plots],
+    )
     write_markdown(res, paths["md"], command, rel)
     return paths
