@@ -22,8 +22,10 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	SDL_VIDEODRIVER=dummy $(VPY) -m pytest -q -m slow tests
 
+# the headline: the test split, every training seed of every agent (docs/benchmarks.md, "The
+# protocol"); `nh-envs bench --suite dev` is for development and every choice
 bench: $(STAMP)
-	$(VENV)/bin/nh-envs bench --suite default --policies all --out results/ --overwrite
+	$(VENV)/bin/nh-envs bench --suite test --policies all --n-jobs 2 --out results/ --overwrite
 
 # ruff (lint + format check), mypy and the import contracts of pyproject.toml; any failure stops
 lint: $(STAMP)

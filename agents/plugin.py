@@ -70,13 +70,62 @@ class AgentFactory:
         """Load the agent (cached) and read what it declares."""
         obj = _loaded(source, trust_pickle)
         tasks = getattr(obj, "tasks", None)
+        seed = getattr(obj, "card", {}).get("seed")
         return cls(
             name,
             source,
             str(getattr(obj, "observation_mode", "task")),
             None if tasks is None else tuple(tasks),
             bool(trust_pickle),
+            training_seed=seed if isinstance(seed, int) and not isinstance(seed, bool) else None,
         )
+
+    @property
+    def fairness(self) -> dict[str, str]:
+        """What the agent knows and what choosing it cost (``nh_envs.bench.fairness``), from
+        its card: the task observation, the features, the residual's law, the CPU time."""
+        card = _loaded(self.source, self.trust_pickle).card
+        res = card.get("residual") or {}
+        config = card.get("config") if isinstance(card.get("config"), dict) else {}
+        feats = bool(config.get("features")) or bool(res)  # the residual env appends them too
+        base = res.get("baseline")
+        task = str(card.get("task", "tracking"))
+        cpu = [
+            v.get("cpu_time_s") for v in (card.get("seeds") or {}).values() if isinstance(v, dict)
+        ]
+        cpu = [float(c) for c in cpu if isinstance(c, (int, float))] or (
+            [float(card["cpu_time_s"])] if isinstance(card.get("cpu_time_s"), (int, float)) else []
+        )
+        tuning = (
+            f"{sum(cpu) / 60:.0f} CPU-min training ({len(cpu)} seed(s) × "
+            f"{sum(cpu) / len(cpu) / 60:.1f}); the config search on dev not counted"
+            if cpu
+            else "not recorded"
+        )
+        if task != "tracking":
+            return {
+                "nominal_model": "none (learned)",
+                "measurement": f"{task} task observation",
+                "feedforward": "none (a fixed target)",
+                "history": "the previous action",
+                "tuning": tuning,
+                "tuned_on": str(card.get("tuned_on_split", "dev")),
+            }
+        return {
+            "nominal_model": (
+                f"its base law's ({base}) + nominal inverse dynamics feature"
+                if base
+                else ("nominal inverse dynamics (a feature)" if feats else "none (learned)")
+            ),
+            "measurement": "task observation (errors, ν, look-ahead)"
+            + (f" + {base}'s torque" if base else ""),
+            "feedforward": "v_r, ω_r, v̇_r, ω̇_r" + (", τ_ff" if feats else ""),
+            "history": "the previous action"
+            + (", leaky error integral" if feats else "")
+            + (f", {base}'s state" if base else ""),
+            "tuning": tuning,
+            "tuned_on": str(card.get("tuned_on_split", "dev")),
+        }
 
     def seed_factories(self) -> list[AgentFactory]:
         """One factory per shipped training seed, the median (shipped) seed first; the agent
