@@ -25,7 +25,7 @@ test-slow: $(STAMP)
 # the headline: the test split, every training seed of every agent (docs/benchmarks.md, "The
 # protocol"); `nh-envs bench --suite dev` is for development and every choice
 bench: $(STAMP)
-	$(VENV)/bin/nh-envs bench --suite test --policies all --n-jobs 2 --out results/ --overwrite
+	$(VENV)/bin/nh-envs bench --suite test --policies all --out results/ --overwrite
 
 # ruff (lint + format check), mypy and the import contracts of pyproject.toml; any failure stops
 lint: $(STAMP)
