@@ -90,10 +90,10 @@ class AgentFactory:
         feats = bool(config.get("features")) or bool(res)  # the residual env appends them too
         base = res.get("baseline")
         task = str(card.get("task", "tracking"))
-        cpu = [
+        raw = [
             v.get("cpu_time_s") for v in (card.get("seeds") or {}).values() if isinstance(v, dict)
         ]
-        cpu = [float(c) for c in cpu if isinstance(c, (int, float))] or (
+        cpu: list[float] = [float(c) for c in raw if isinstance(c, (int, float))] or (
             [float(card["cpu_time_s"])] if isinstance(card.get("cpu_time_s"), (int, float)) else []
         )
         tuning = (

@@ -86,7 +86,9 @@ def main() -> None:
         if r["status"] == "ok" and r["torque_rate_mean"] not in ("", "nan")
     }
     cells = _cells(folder)
-    val = {k: float(iqm(np.where(np.isfinite(c.errors), c.errors, np.inf))) for k, c in cells.items()}
+    val = {
+        k: float(iqm(np.where(np.isfinite(c.errors), c.errors, np.inf))) for k, c in cells.items()
+    }
     scen = list(dict.fromkeys(r["scenario"] for r in rows))
     pert = [s for s in scen if group[s] in PERTURBED_GROUPS]
     print(
@@ -98,9 +100,7 @@ def main() -> None:
     residual = {a: b for a, b in _residual_of(Path(args.agents)).items() if a in learned}
     for a, b in residual.items():
         both = [s for s in scen if (s, a) in cells and (s, b) in cells]
-        worse = [
-            s for s in both if val[(s, a)] > NEVER_WORSE_REL * val[(s, b)] + NEVER_WORSE_ABS
-        ]
+        worse = [s for s in both if val[(s, a)] > NEVER_WORSE_REL * val[(s, b)] + NEVER_WORSE_ABS]
         pb = [s for s in pert if s in both]
         clear = [s for s in pb if clearly_better(cells[(s, a)], cells[(s, b)])]
         print(
@@ -116,10 +116,14 @@ def main() -> None:
         wins = [
             s
             for s in mine
-            if all(clearly_better(cells[(s, a)], cells[(s, c)]) for c in classical if (s, c) in cells)
+            if all(
+                clearly_better(cells[(s, a)], cells[(s, c)]) for c in classical if (s, c) in cells
+            )
             and any((s, c) in cells for c in classical)
         ]
-        print(f"{a}: clearly better than every classical policy on {len(wins)}/{len(mine)} perturbed: {', '.join(wins)}")
+        print(
+            f"{a}: clearly better than every classical policy on {len(wins)}/{len(mine)} perturbed: {', '.join(wins)}"
+        )
     print()
     agg_path = folder / AGG_CSV
     if agg_path.is_file():
@@ -145,8 +149,11 @@ def main() -> None:
             print(f"moonshot: best learned on the perturbed groups {bl[0]} IQM score {fmt(*bl[1])}")
             print(f"          best classical {bc[0]} {fmt(*bc[1])}")
             verdict = (
-                "higher (intervals apart)" if bl[1][1] > bc[1][2] else
-                "lower (intervals apart)" if bl[1][2] < bc[1][1] else "not separated"
+                "higher (intervals apart)"
+                if bl[1][1] > bc[1][2]
+                else "lower (intervals apart)"
+                if bl[1][2] < bc[1][1]
+                else "not separated"
             )
             print(f"          learned vs classical: {verdict}")
             p = poi.get(("perturbed", bl[0]))
@@ -174,7 +181,9 @@ def main() -> None:
         ratios = [r for r in ratios if math.isfinite(r)]
         if ratios:
             over = sum(r > 3.0 for r in ratios)
-            print(f"{a}: torque_rate / backstepping's: max {max(ratios):.2f}, > 3x on {over}/{len(ratios)}")
+            print(
+                f"{a}: torque_rate / backstepping's: max {max(ratios):.2f}, > 3x on {over}/{len(ratios)}"
+            )
 
 
 if __name__ == "__main__":

@@ -218,7 +218,7 @@ def render(rows: list[dict[str, Any]]) -> str:
     import yaml
 
     head = (
-        "# The test split of nh-envs (docs/benchmarks.md, \"Splits\"): generated ONCE by\n"
+        '# The test split of nh-envs (docs/benchmarks.md, "Splits"): generated ONCE by\n'
         "# benchmarks/make_test_split.py (seed "
         f"{SEED}) from the dev split. Nothing is ever chosen on it.\n"
         "# Do not edit by hand.\n"

@@ -128,7 +128,9 @@ def main(argv: list[str] | None = None) -> int:
             changed.append(path)
             if not a.check:
                 path.write_text(new, encoding="utf-8")
-    print(("would change: " if a.check else "rewrote: ") + (", ".join(map(str, changed)) or "nothing"))
+    print(
+        ("would change: " if a.check else "rewrote: ") + (", ".join(map(str, changed)) or "nothing")
+    )
     return 1 if a.check and changed else 0
 
 

@@ -57,7 +57,10 @@ def test_probability_of_improvement_known_answers():
     # rliable's formula: the mean over tasks of U / (n m)
     a = [rng.normal(size=7), rng.normal(size=11)]
     b = [rng.normal(0.5, size=5), rng.normal(-0.2, size=9)]
-    u = [sps.mannwhitneyu(p, q, alternative="greater").statistic / (p.size * q.size) for p, q in zip(a, b)]
+    u = [
+        sps.mannwhitneyu(p, q, alternative="greater").statistic / (p.size * q.size)
+        for p, q in zip(a, b)
+    ]
     assert stats.probability_of_improvement(a, b) == pytest.approx(np.mean(u), rel=1e-12)
 
 

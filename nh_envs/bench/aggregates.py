@@ -115,7 +115,10 @@ def compute(res: Any, *, n_boot: int = stats.N_BOOT, seed: int = 0) -> Aggregate
         for pol in names:
             tasks = [agg.scores[(s, pol)] for s in scs if (s, pol) in agg.scores]
             if tasks:
-                agg.iqm[(g, pol)] = (stats.iqm_estimate(tasks, n_boot=n_boot, seed=seed), len(tasks))
+                agg.iqm[(g, pol)] = (
+                    stats.iqm_estimate(tasks, n_boot=n_boot, seed=seed),
+                    len(tasks),
+                )
         for a in learned:
             for b in [*classical, BEST_CLASSICAL]:
                 pairs = []
@@ -147,7 +150,19 @@ def write_csv(agg: Aggregates, path: str) -> None:
             w.writerow(["poi", g, a, b, "", repr(e.value), repr(e.lo), repr(e.hi), n])
         for pol, (prof, lo, hi) in agg.profiles.items():
             for t, v, l, h in zip(TAUS, prof, lo, hi):
-                w.writerow(["profile", "all", pol, "", f"{t:g}", repr(float(v)), repr(float(l)), repr(float(h)), ""])
+                w.writerow(
+                    [
+                        "profile",
+                        "all",
+                        pol,
+                        "",
+                        f"{t:g}",
+                        repr(float(v)),
+                        repr(float(l)),
+                        repr(float(h)),
+                        "",
+                    ]
+                )
 
 
 def _est(e: stats.Estimate) -> str:
@@ -173,8 +188,8 @@ def write_markdown(
         "(training seed × evaluation episode), stratified by scenario, 95 % percentile "
         f"bootstrap ({stats.N_BOOT} replicates). Score per episode: 0 at the scenario's "
         f"zero-torque error, 1 at the tracking resolution ({RESOLUTION * 1e3:g} mm), log scale "
-        "of `rmse_pos_ss`, clipped; a failed episode scores 0 (docs/benchmarks.md, \"The "
-        "protocol\").",
+        'of `rmse_pos_ss`, clipped; a failed episode scores 0 (docs/benchmarks.md, "The '
+        'protocol").',
         "",
         "## IQM score per group (higher is better; in brackets the 95 % interval; "
         "(n) scenarios the policy ran)",

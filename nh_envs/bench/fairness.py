@@ -51,22 +51,52 @@ CLASSICAL: dict[str, Fairness] = {
         "full nominal dynamics (M̄, C, F, B̄)", _MEAS, "v_r, ω_r, v̇_r, ω̇_r", "none", _PAPER, _CHOSEN
     ),
     "nn_backstepping": Fairness(
-        "none (a network learns f online)", _MEAS, "v_r, ω_r, v̇_r, ω̇_r", "online NN weights", _PAPER, _CHOSEN
+        "none (a network learns f online)",
+        _MEAS,
+        "v_r, ω_r, v̇_r, ω̇_r",
+        "online NN weights",
+        _PAPER,
+        _CHOSEN,
     ),
     "fierro_stabilization": Fairness(
-        "kinematics + nominal dynamics", _MEAS, "none (a fixed target)", "online NN weights", _PAPER, _CHOSEN
+        "kinematics + nominal dynamics",
+        _MEAS,
+        "none (a fixed target)",
+        "online NN weights",
+        _PAPER,
+        _CHOSEN,
     ),
     "kinematic_pi": Fairness(
-        "kinematics (nominal r, b) + wheel PI", _MEAS, "v_r, ω_r", "wheel-speed error integral", _PAPER, _CHOSEN
+        "kinematics (nominal r, b) + wheel PI",
+        _MEAS,
+        "v_r, ω_r",
+        "wheel-speed error integral",
+        _PAPER,
+        _CHOSEN,
     ),
     "ekf_kanayama": Fairness(
-        "kinematics, r and b estimated", _MEAS, "v_r, ω_r", "EKF state and wheel PI integral", _PAPER, _CHOSEN
+        "kinematics, r and b estimated",
+        _MEAS,
+        "v_r, ω_r",
+        "EKF state and wheel PI integral",
+        _PAPER,
+        _CHOSEN,
     ),
     "dong_xu_adaptive": Fairness(
-        "dynamics with m, I estimated", _MEAS, "v_r, ω_r, v̇_r, ω̇_r", "adaptive estimates (m, I)", _PAPER, _CHOSEN
+        "dynamics with m, I estimated",
+        _MEAS,
+        "v_r, ω_r, v̇_r, ω̇_r",
+        "adaptive estimates (m, I)",
+        _PAPER,
+        _CHOSEN,
     ),
     "slip_frenet": Fairness(
-        "slip-aware kinematics (ε-slip model)", _MEAS, "path speed, curvature", "none", _PAPER, _CHOSEN
+        "slip-aware kinematics (ε-slip model)",
+        _MEAS,
+        "path speed, curvature",
+        "none",
+        _PAPER,
+        _CHOSEN,
     ),
 }
 
@@ -85,12 +115,27 @@ def fairness_of(spec: Any) -> Fairness | None:
 
 def markdown_table(specs: Sequence[Any]) -> str:
     """The Markdown table of ``specs`` (a row "not stated" for a policy that declares nothing)."""
-    head = ["policy", "nominal model", "observes", "feedforward", "history", "tuning budget", "tuned on"]
+    head = [
+        "policy",
+        "nominal model",
+        "observes",
+        "feedforward",
+        "history",
+        "tuning budget",
+        "tuned on",
+    ]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for s in specs:
         row = fairness_of(s)
         vals = (
-            [row.nominal_model, row.measurement, row.feedforward, row.history, row.tuning, row.tuned_on]
+            [
+                row.nominal_model,
+                row.measurement,
+                row.feedforward,
+                row.history,
+                row.tuning,
+                row.tuned_on,
+            ]
             if row is not None
             else ["not stated"] * 6
         )

@@ -110,9 +110,7 @@ def aggregate(
     entries = []
     for sc in scenarios:
         for pol in policies:
-            eps = sorted(
-                by.get((sc.name, pol), []), key=lambda e: (e.training_seed or 0, e.seed)
-            )
+            eps = sorted(by.get((sc.name, pol), []), key=lambda e: (e.training_seed or 0, e.seed))
             errs = [e for e in eps if e.status == "error"]
             runs = [e for e in eps if e.applicable]
             if errs:

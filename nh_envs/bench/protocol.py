@@ -75,9 +75,7 @@ def score(error: float, failed: bool, reference: float, resolution: float = RESO
     return min(1.0, max(0.0, s))
 
 
-def episode_scores(
-    errors: Sequence[float], failed: Sequence[bool], reference: float
-) -> np.ndarray:
+def episode_scores(errors: Sequence[float], failed: Sequence[bool], reference: float) -> np.ndarray:
     """:func:`score` of each episode."""
     return np.array([score(e, f, reference) for e, f in zip(errors, failed)], dtype=np.float64)
 

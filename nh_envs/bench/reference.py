@@ -27,7 +27,11 @@ class _Zero:
     tasks = None
 
     def predict(
-        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         n = int(np.shape(observation)[0]) if np.ndim(observation) > 1 else 1
         return np.zeros((n, 2), dtype=np.float32), state

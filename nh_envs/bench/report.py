@@ -111,7 +111,7 @@ def write_markdown(res: BenchResult, path: str, command: str, plots: Sequence[st
         "fraction of failed episodes (terminated early): a policy ranks above another only if "
         f"its IQM is lower by more than the tracking resolution ({RESOLUTION * 1e3:g} mm) and "
         "the 95 % interval of the difference excludes zero; otherwise they tie and share the "
-        "average rank (docs/benchmarks.md, \"The protocol\"). A win: clearly better than every "
+        'average rank (docs/benchmarks.md, "The protocol"). A win: clearly better than every '
         "other policy. `n/a`: the policy cannot run the scenario. The interval estimates per "
         f"group are in [{_agg.MD_NAME}]({_agg.MD_NAME}).",
         "",
@@ -303,9 +303,9 @@ def write_run_json(
         "notes": res.notes,
         "headline_metric": _m.HEADLINE,
         # the protocol (docs/benchmarks.md): the split, every training seed, the resolution
-        "split": res.suite if res.suite in ("dev", "test") else (
-            "dev" if res.suite == "default" else None
-        ),
+        "split": res.suite
+        if res.suite in ("dev", "test")
+        else ("dev" if res.suite == "default" else None),
         "training_seeds": {
             p.name: sorted(
                 {
@@ -373,9 +373,10 @@ def write_results(
         from .plots import plot_bench
 
         agg_plots = plot_aggregates(agg, res.entries, os.path.join(out, PLOTS_DIR))
-        paths["plots"] = plot_bench(
-            res, os.path.join(out, PLOTS_DIR), n_jobs=n_jobs, progress=progress
-        ) + agg_plots
+        paths["plots"] = (
+            plot_bench(res, os.path.join(out, PLOTS_DIR), n_jobs=n_jobs, progress=progress)
+            + agg_plots
+        )
     rel = [os.path.relpath(p, out) for p in paths["plots"]]
     _agg.write_markdown(
         agg,

@@ -72,8 +72,6 @@ def relabel(jobs: Sequence[Job], episodes: Sequence[EpisodeResult]) -> list[Epis
     if len(jobs) != len(episodes):
         raise ValueError(f"{len(jobs)} jobs but {len(episodes)} episodes")
     return [
-        dataclasses.replace(
-            ep, policy=policy_name(job.spec), training_seed=training_seed(job.spec)
-        )
+        dataclasses.replace(ep, policy=policy_name(job.spec), training_seed=training_seed(job.spec))
         for job, ep in zip(jobs, episodes)
     ]

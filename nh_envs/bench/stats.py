@@ -100,9 +100,7 @@ def stratified_bootstrap(
     return np.asarray(statistic(np.concatenate(cols, axis=1)), dtype=np.float64)
 
 
-def interval(
-    point: float, replicates: np.ndarray, confidence: float = CONFIDENCE
-) -> Estimate:
+def interval(point: float, replicates: np.ndarray, confidence: float = CONFIDENCE) -> Estimate:
     """The percentile interval of ``replicates`` around ``point``."""
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
