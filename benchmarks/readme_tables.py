@@ -69,10 +69,9 @@ def bench_block(folder: Path, rel: str) -> str:
     except SystemExit:
         pass
     lines += [
-        "Mean rank per policy (a rank or a win is decided only above the tracking resolution "
-        "and outside overlapping intervals):",
-        "",
-        _section(lb, "Summary: mean rank").split("\n\n", 1)[-1],
+        "The mean ranks and wins (a rank or a win is decided only above the tracking "
+        f"resolution and outside overlapping intervals) are in [`{rel}/leaderboard.md`]"
+        f"({rel}/leaderboard.md): a mean rank has no interval, so it is not a headline.",
         "",
     ]
     lines += [f"![{p}]({rel}/plots/{p})" for p in PLOTS if (folder / "plots" / p).is_file()]

@@ -111,3 +111,50 @@ def test_overlapping_intervals_do_not_rank():
     e = _cell("e", [3e-3] * 4)
     assert protocol.rank_cells([d, e]) == {"d": 1.0, "e": 2.0}
     assert protocol.rank_cells([_cell("d", [1e-3] * 4, 1), e]) == {"d": 2.0, "e": 1.0}
+
+
+def test_aggregates_of_a_synthetic_bench():
+    """Scores, group IQMs and P(improvement) from episodes with known errors: a learned policy
+    at 1 mm everywhere against a classical one at 10 mm (reference 1 m, resolution 0.1 mm)."""
+    from dataclasses import dataclass
+
+    from nh_envs.bench.aggregates import BEST_CLASSICAL, compute
+    from nh_envs.bench.leaderboard import BenchResult, aggregate
+    from nh_envs.bench.suites import Scenario
+    from nh_envs.evaluation import EpisodeResult
+    from nh_envs.evaluation import metrics as M
+
+    @dataclass(frozen=True)
+    class P:
+        name: str
+        kind: str
+
+    def ep(sc, pol, seed, err, ts=None):
+        m = {k: 0.0 for k in M.METRICS}
+        m["rmse_pos_ss"] = err
+        return EpisodeResult(sc, pol, seed, "ok", m, training_seed=ts)
+
+    scs = [
+        Scenario("a", "nh_envs/Tracking-v0", seeds=(1, 2), group="slip"),
+        Scenario("b", "nh_envs/Tracking-v0", seeds=(1, 2), group="payload"),
+    ]
+    eps = [
+        ep(s.name, pol, k, err * (1 + 0.01 * k), ts)
+        for s in scs
+        for pol, err, tss in (("agent", 1e-3, (0, 1, 2)), ("law", 1e-2, (None,)))
+        for ts in tss
+        for k in s.seeds
+    ]
+    pols = [P("law", "baseline"), P("agent", "agent")]
+    res = BenchResult(
+        "x", scs, pols, eps, aggregate(eps, scs, ["law", "agent"]), 0.0, [], {"a": 1.0, "b": 1.0}
+    )
+    agg = compute(res, n_boot=200)
+    assert agg.learned == ["agent"] and agg.classical == ["law"]
+    assert agg.scores[("a", "agent")].size == 6  # 3 training seeds x 2 episodes
+    assert agg.iqm[("perturbed", "agent")][0].value == pytest.approx(0.75, abs=0.01)
+    assert agg.iqm[("perturbed", "law")][0].value == pytest.approx(0.5, abs=0.01)
+    assert agg.poi[("perturbed", "agent", "law")][0].as_tuple() == (1.0, 1.0, 1.0)
+    assert agg.poi[("slip", "agent", BEST_CLASSICAL)][0].value == 1.0
+    ranks = {e.scenario + e.policy: e.rank for e in res.entries}
+    assert ranks["aagent"] == 1.0 and ranks["alaw"] == 2.0

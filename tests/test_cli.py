@@ -214,9 +214,9 @@ def test_bench_smoke_end_to_end(tmp_path, capsys):
     }
     ranked = [r for r in rows if r["status"] == "ok"]
     assert ranked and all(float(r["rank"]) >= 1 for r in ranked)
-    for s in scenarios:  # rank 1 exists in each scenario some policy runs
+    for s in scenarios:  # some policy is clearly beaten by none: its rank is 1 + ½ its ties
         ranks = [float(r["rank"]) for r in ranked if r["scenario"] == s]
-        assert not ranks or min(ranks) == 1.0
+        assert not ranks or min(ranks) <= 1.0 + (len(ranks) - 1) / 2
     md = (out / "leaderboard.md").read_text()
     assert "mean rank" in md
     table = md.split("## Every metric")[1].split("\n## ")[0]

@@ -49,3 +49,33 @@ def test_committed_test_split_is_the_generated_one():
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     assert mod.OUT.read_text(encoding="utf-8") == mod.render(mod.build_rows())
+
+
+def test_bench_on_the_test_split_records_it(tmp_path, capsys):
+    """``nh-envs bench --suite test`` runs; run.json records the split, the protocol's files are
+    written (one n/a-only cell keeps it cheap: kinematic_pvt cannot park)."""
+    from nh_envs.bench.cli import main
+
+    out = tmp_path / "res"
+    rc = main(
+        [
+            "bench",
+            "--suite",
+            "test",
+            "--scenarios",
+            "parking",
+            "--policies",
+            "kinematic_pvt",
+            "--no-plots",
+            "--n-jobs",
+            "1",
+            "--out",
+            str(out),
+        ]
+    )
+    assert rc == 0
+    run = json.loads((out / "run.json").read_text())
+    assert run["split"] == "test" and run["resolution_m"] == pytest.approx(1e-4)
+    assert run["seeds"] == {"parking": [2000, 2001]}
+    assert "parking" in run["score_reference_m"]  # the zero-torque reference ran
+    assert (out / "aggregate.md").is_file() and (out / "aggregate.csv").is_file()
