@@ -140,20 +140,20 @@ def test_local_resume_skips_finished_episodes(tmp_path, local_run, capsys):
     assert main([*argv, "--n-jobs", "1", "--no-plots"]) == 0
     first = _csv_rows(out / "leaderboard.csv")
     n = len(read(out / FILENAME))
-    assert n == 6
+    assert n == 9  # 6 policy episodes and the zero-torque reference's 3 (the score's scale)
     assert main([*argv, "--n-jobs", "1", "--no-plots", "--resume"]) == 0
     assert len(read(out / FILENAME)) == n  # nothing ran again
     assert _csv_rows(out / "leaderboard.csv") == first
-    assert "6 of 6 episodes were read" in (out / "leaderboard.md").read_text()
+    assert "9 of 9 episodes were read" in (out / "leaderboard.md").read_text()
     # with plots, the first seed of each pair runs again for its time series (not re-written)
     assert main([*argv, "--n-jobs", "1", "--resume"]) == 0
     assert len(read(out / FILENAME)) == n and (out / "plots" / "c_trajectory.png").is_file()
-    assert "4 of 6 episodes were read" in (out / "leaderboard.md").read_text()
+    assert "7 of 9 episodes were read" in (out / "leaderboard.md").read_text()
     changed = _scenarios()
     changed[1] = Scenario("p", "nh_envs/Parking-v0", {"duration": 1.5}, (1000,), "parking")
     _write_suite(tmp_path / "suite.json", changed)
     assert main([*argv, "--n-jobs", "1", "--no-plots", "--resume"]) == 0
-    assert len(read(out / FILENAME)) == n + 2  # the parking row's two episodes ran again
+    assert len(read(out / FILENAME)) == n + 3  # the parking row's episodes ran again (2 + ref)
     capsys.readouterr()
 
 
@@ -226,7 +226,7 @@ def test_ray_gives_the_local_numbers_and_retries_a_killed_worker(cluster, tmp_pa
     write_csv(local_run.entries, str(tmp_path / "local.csv"))
     write_csv(far.entries, str(tmp_path / "ray.csv"))
     assert _csv_rows(tmp_path / "local.csv") == _csv_rows(tmp_path / "ray.csv")
-    assert len(read(tmp_path / FILENAME)) == 6
+    assert len(read(tmp_path / FILENAME)) == 9  # with the zero-torque reference's 3
 
 
 def _driver(argv: list[str], out: Path, lines: int) -> subprocess.Popen:
@@ -272,19 +272,19 @@ def test_interrupted_and_killed_driver_resume_with_nothing_lost(cluster, tmp_pat
     assert first.returncode == 130, err
     assert "rerun with --resume" in err
     n1 = len(read(out / FILENAME))
-    assert 2 <= n1 < 16
+    assert 2 <= n1 < 32  # 16 seeds x (backstepping + the zero-torque reference)
     second = _driver([*argv, "--address", cluster, "--resume"], out, lines=n1 + 2)
     second.kill()
     second.communicate(timeout=60)
     n2 = len(read(out / FILENAME))
-    assert n1 <= n2 < 16
+    assert n1 <= n2 < 32
     with open(out / FILENAME, "a") as fh:  # as a write cut short by the kill would leave it
         fh.write('{"format": 1, "job": "0123')
     assert main([*argv, "--resume"]) == 0  # joins the session of this process
     recs = read(out / FILENAME)
-    assert len(recs) == 16 == len({r["job"] for r in recs})  # every episode exactly once
+    assert len(recs) == 32 == len({r["job"] for r in recs})  # every episode exactly once
     md = (out / "leaderboard.md").read_text()
-    assert f"{n2} of 16 episodes were read" in md
+    assert f"{n2} of 32 episodes were read" in md
     ref = tmp_path / "ref"
     ref_argv = ["bench", "--suite", suite, "--policies", "backstepping", "--out", str(ref)]
     assert main([*ref_argv, "--no-plots", "--n-jobs", "1"]) == 0
