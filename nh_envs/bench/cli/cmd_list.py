@@ -61,7 +61,12 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from ..suites import SUITES
 
     groups = _groups()
-    suites = {name: len(fn()) for name, fn in sorted(SUITES.items())}
+    suites: dict[str, Any] = {}
+    for name, fn in sorted(SUITES.items()):
+        try:
+            suites[name] = len(fn())
+        except ImportError as exc:  # a data-file suite without PyYAML
+            suites[name] = f"unavailable: {exc}"
     if args.json:
         doc: dict[str, Any] = {"env_ids": sorted(ENV_IDS)}
         for group, _, entries, note in groups:
@@ -91,5 +96,5 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
                 print(f"  {b}")
     print("suites:")
     for suite, count in suites.items():
-        print(f"  {suite:24s} {count} scenarios")
+        print(f"  {suite:24s} {count}{' scenarios' if isinstance(count, int) else ''}")
     return 0
