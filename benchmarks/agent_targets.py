@@ -85,10 +85,39 @@ def main() -> None:
         for r in rows
         if r["status"] == "ok" and r["torque_rate_mean"] not in ("", "nan")
     }
-    cells = _cells(folder)
-    val = {
-        k: float(iqm(np.where(np.isfinite(c.errors), c.errors, np.inf))) for k, c in cells.items()
-    }
+    cells: dict[tuple[str, str], object]
+    if (folder / FILENAME).is_file():
+        runs = _cells(folder)
+        cells = dict(runs)
+        val = {
+            k: float(iqm(np.where(np.isfinite(c.errors), c.errors, np.inf)))
+            for k, c in runs.items()
+        }
+
+        def better(a: tuple[str, str], b: tuple[str, str]) -> bool:
+            return clearly_better(runs[a], runs[b])
+
+    else:  # a snapshot without its episodes: the CSV's IQM intervals, apart (stricter)
+        print(f"note: no {FILENAME} in {folder}: clear = IQM intervals apart, gap > resolution")
+        iv = {
+            (r["scenario"], r["policy"]): (
+                float(r["rmse_pos_ss_iqm"]),
+                float(r["rmse_pos_ss_iqm_lo"]),
+                float(r["rmse_pos_ss_iqm_hi"]),
+                float(r["failed"]) / max(int(r["episodes"]), 1),
+            )
+            for r in rows
+            if r["status"] == "ok" and r.get("rmse_pos_ss_iqm") not in (None, "")
+        }
+        cells = dict(iv)
+        val = {k: v[0] for k, v in iv.items()}
+
+        def better(a: tuple[str, str], b: tuple[str, str]) -> bool:
+            x, y = iv[a], iv[b]
+            if x[3] != y[3]:
+                return x[3] < y[3]
+            return y[0] - x[0] > RESOLUTION and x[2] < y[1]
+
     scen = list(dict.fromkeys(r["scenario"] for r in rows))
     pert = [s for s in scen if group[s] in PERTURBED_GROUPS]
     print(
@@ -102,7 +131,7 @@ def main() -> None:
         both = [s for s in scen if (s, a) in cells and (s, b) in cells]
         worse = [s for s in both if val[(s, a)] > NEVER_WORSE_REL * val[(s, b)] + NEVER_WORSE_ABS]
         pb = [s for s in pert if s in both]
-        clear = [s for s in pb if clearly_better(cells[(s, a)], cells[(s, b)])]
+        clear = [s for s in pb if better((s, a), (s, b))]
         print(
             f"{a} vs {b}: IQM within {NEVER_WORSE_REL}x + {NEVER_WORSE_ABS * 1e3:g} mm on "
             f"{len(both) - len(worse)}/{len(both)}"
@@ -116,9 +145,7 @@ def main() -> None:
         wins = [
             s
             for s in mine
-            if all(
-                clearly_better(cells[(s, a)], cells[(s, c)]) for c in classical if (s, c) in cells
-            )
+            if all(better((s, a), (s, c)) for c in classical if (s, c) in cells)
             and any((s, c) in cells for c in classical)
         ]
         print(
