@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .files.load import AGENT_FILES, PICKLE_SUFFIXES, load, shipped
+from .files.load import AGENT_FILES, PICKLE_SUFFIXES, load, seeds, shipped
 
 __all__ = ["AgentFactory", "AgentsPlugin", "plugin"]
 
@@ -61,6 +61,8 @@ class AgentFactory:
     observation_mode: str = "task"
     tasks: tuple[str, ...] | None = None
     trust_pickle: bool = False  # a pickle-based agent may be loaded (agents.files.legacy)
+    policy_name: str = ""  # a training seed's factory: the agent's name in the tables
+    training_seed: int | None = None  # the training seed (card.json ``seed``)
     kind = "agent"
 
     @classmethod
@@ -68,13 +70,84 @@ class AgentFactory:
         """Load the agent (cached) and read what it declares."""
         obj = _loaded(source, trust_pickle)
         tasks = getattr(obj, "tasks", None)
+        seed = getattr(obj, "card", {}).get("seed")
         return cls(
             name,
             source,
             str(getattr(obj, "observation_mode", "task")),
             None if tasks is None else tuple(tasks),
             bool(trust_pickle),
+            training_seed=seed if isinstance(seed, int) and not isinstance(seed, bool) else None,
         )
+
+    @property
+    def fairness(self) -> dict[str, str]:
+        """What the agent knows and what choosing it cost (``nh_envs.bench.fairness``), from
+        its card: the task observation, the features, the residual's law, the CPU time."""
+        card = _loaded(self.source, self.trust_pickle).card
+        res = card.get("residual") or {}
+        config = card.get("config") if isinstance(card.get("config"), dict) else {}
+        feats = bool(config.get("features")) or bool(res)  # the residual env appends them too
+        base = res.get("baseline")
+        task = str(card.get("task", "tracking"))
+        raw = [
+            v.get("cpu_time_s") for v in (card.get("seeds") or {}).values() if isinstance(v, dict)
+        ]
+        cpu: list[float] = [float(c) for c in raw if isinstance(c, (int, float))] or (
+            [float(card["cpu_time_s"])] if isinstance(card.get("cpu_time_s"), (int, float)) else []
+        )
+        tuning = (
+            f"{sum(cpu) / 60:.0f} CPU-min training ({len(cpu)} seed(s) × "
+            f"{sum(cpu) / len(cpu) / 60:.1f}); the config search on dev not counted"
+            if cpu
+            else "not recorded"
+        )
+        if task != "tracking":
+            return {
+                "nominal_model": "none (learned)",
+                "measurement": f"{task} task observation",
+                "feedforward": "none (a fixed target)",
+                "history": "the previous action",
+                "tuning": tuning,
+                "tuned_on": str(card.get("tuned_on_split", "dev")),
+            }
+        return {
+            "nominal_model": (
+                f"its base law's ({base}) + nominal inverse dynamics feature"
+                if base
+                else ("nominal inverse dynamics (a feature)" if feats else "none (learned)")
+            ),
+            "measurement": "task observation (errors, ν, look-ahead)"
+            + (f" + {base}'s torque" if base else ""),
+            "feedforward": "v_r, ω_r, v̇_r, ω̇_r" + (", τ_ff" if feats else ""),
+            "history": "the previous action"
+            + (", leaky error integral" if feats else "")
+            + (f", {base}'s state" if base else ""),
+            "tuning": tuning,
+            "tuned_on": str(card.get("tuned_on_split", "dev")),
+        }
+
+    def seed_factories(self) -> list[AgentFactory]:
+        """One factory per shipped training seed, the median (shipped) seed first; the agent
+        itself if it ships no seeds (nh_envs.bench.seeds)."""
+        if self.source != self.name or self.name not in shipped():
+            return [self]
+        have = seeds(self.name)
+        if not have:
+            return [self]
+        median = _loaded(self.source).card.get("shipped_seed")
+        order = sorted(have, key=lambda k: (k != median, k))
+        return [
+            AgentFactory(
+                f"{self.name}@{k}",
+                str(have[k]),
+                self.observation_mode,
+                self.tasks,
+                policy_name=self.name,
+                training_seed=k,
+            )
+            for k in order
+        ]
 
     def build(self, env: Any) -> Any:
         cached = _loaded(self.source, self.trust_pickle)
@@ -97,6 +170,11 @@ class AgentsPlugin:
     def get(self, name: str) -> AgentFactory:
         _require_rl()
         return AgentFactory.of(name, name)
+
+    def training_seeds(self, name: str) -> list[int]:
+        """The training seeds a shipped agent ships (``seeds/<k>/``); ``[]`` if only its
+        median seed (``nh-envs list`` shows the count)."""
+        return sorted(seeds(name))
 
     def load(self, path: str, trust_pickle: bool = False) -> AgentFactory | None:
         """An agent directory (or its card.json / model.safetensors); ``None`` for other paths.
