@@ -1,4 +1,4 @@
-"""Generate the test split, ``nh_envs/bench/suite_data/test.yaml``, from the dev split once.
+"""Generate the test split, ``nh_envs/bench/suite_data/test.json``, from the dev split once.
 
     python benchmarks/make_test_split.py            # writes the file (refuses to overwrite)
     python benchmarks/make_test_split.py --check    # exit 1 if the committed file differs
@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import json
 import math
 import sys
 from pathlib import Path
@@ -38,7 +39,7 @@ from typing import Any
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-OUT = ROOT / "nh_envs" / "bench" / "suite_data" / "test.yaml"
+OUT = ROOT / "nh_envs" / "bench" / "suite_data" / "test.json"
 #: the one seed of every draw
 SEED = 20261219
 #: the evaluation seeds of the test split (dev uses 1000-1999)
@@ -215,15 +216,16 @@ def build_rows() -> list[dict[str, Any]]:
 
 
 def render(rows: list[dict[str, Any]]) -> str:
-    import yaml
-
-    head = (
-        '# The test split of nh-envs (docs/benchmarks.md, "Splits"): generated ONCE by\n'
-        "# benchmarks/make_test_split.py (seed "
-        f"{SEED}) from the dev split. Nothing is ever chosen on it.\n"
-        "# Do not edit by hand.\n"
-    )
-    return head + yaml.safe_dump({"scenarios": rows}, sort_keys=False, allow_unicode=True)
+    """The suite file's text: JSON (like default.json), so no extra is needed to read it."""
+    doc = {
+        "description": (
+            'The test split of nh-envs (docs/benchmarks.md, "The protocol"): generated ONCE by '
+            f"benchmarks/make_test_split.py (seed {SEED}) from the dev split. Nothing is ever "
+            "chosen on it. Do not edit by hand."
+        ),
+        "scenarios": rows,
+    }
+    return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -13,7 +13,6 @@ import pytest
 
 from nh_envs.bench.suites import get_suite
 
-pytest.importorskip("yaml")
 ROOT = Path(__file__).resolve().parent.parent
 
 

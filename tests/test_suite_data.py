@@ -38,7 +38,7 @@ def test_shipped_suite_rows_are_pinned(name):
 
 def test_every_suite_file_is_a_named_suite_and_round_trips(tmp_path):
     files = sorted(p for p in SUITE_DIR.iterdir() if p.suffix in (".json", ".yaml", ".yml"))
-    assert {p.stem for p in files} == set(suite_names()) >= set(PINNED)
+    assert {p.stem for p in files} | {"dev"} == set(suite_names()) >= set(PINNED)  # dev: default
     for p in files:
         rows = [sc.to_dict() for sc in load_suite(p)]
         again = tmp_path / f"{p.stem}.json"

@@ -155,7 +155,7 @@ def _named_suites(directory: Path = SUITE_DIR) -> dict[str, Callable[[], list[Sc
 #: suite name -> a function returning its rows (read from its file of :data:`SUITE_DIR`)
 SUITES: dict[str, Callable[[], list[Scenario]]] = _named_suites()
 # the splits (docs/benchmarks.md, "The protocol"): dev (the default suite) is for every choice,
-# test (suite_data/test.yaml: new instances, benchmarks/make_test_split.py, drawn once) for the
+# test (suite_data/test.json: new instances, benchmarks/make_test_split.py, drawn once) for the
 # headline only
 SUITES["dev"] = SUITES["default"]
 
