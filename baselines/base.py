@@ -122,6 +122,17 @@ def _is_math_error(exc: BaseException) -> bool:
     return isinstance(exc, ArithmeticError) or str(exc) in ("math domain error", "math range error")
 
 
+def _as_observation(name: str, observation: Any) -> np.ndarray:
+    """``observation`` as a float array, or a ``TypeError`` naming it and what it must be."""
+    arr = np.asarray(observation)
+    if arr.dtype.kind not in "biuf":  # strings, objects, complex, datetimes: not a measurement
+        raise TypeError(
+            f"baseline {name!r}: observation must be a real numeric array (the env's "
+            f"measurement, shape (obs_dim,) or (n_envs, obs_dim)), got dtype {arr.dtype}"
+        )
+    return arr.astype(float, copy=False)
+
+
 class Baseline:
     """Base class: decoding, per-env state, saturation, robustness (module docstring).
     Subclasses implement :meth:`act`."""
@@ -274,7 +285,7 @@ class Baseline:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        obs = np.asarray(observation, dtype=float)
+        obs = _as_observation(self.name, observation)
         single = obs.ndim == 1
         if single:
             obs = obs[None, :]
@@ -401,6 +412,11 @@ def make_baseline(
     """Build the baseline ``name`` for ``env`` (see the module docstring). The registry is
     full: importing this module imports the ``baselines`` package first, which imports every
     controller module."""
+    if not isinstance(name, str):
+        raise TypeError(
+            f"make_baseline: name must be a baseline name (a str, one of {sorted(BASELINES)}), "
+            f"got {type(name).__name__} {name!r}"
+        )
     try:
         cls = BASELINES[name]
     except KeyError:

@@ -5,6 +5,10 @@ pre-refactor code (commit b59c6e9, the first release) computed them through the 
 ``evaluate`` path that ``make bench`` runs. A change that moves any of them changes the
 leaderboard: it must be its own commit that says why, and update this table with the
 command's new output.
+
+The table was computed on one CPU; these runs may run on another, whose SIMD paths round the
+last bits differently (docs/reproducibility.md). So each row is compared within a tolerance
+that the CPU cannot exceed and a change of the code does (see ``_REL_TOL``).
 """
 
 from __future__ import annotations
@@ -122,8 +126,28 @@ PINNED: dict[tuple[str, str], dict[str, float]] = {
 
 _SUITE = {s.name: s for s in get_suite("default")}
 
+#: relative tolerance of a pinned metric, by the arithmetic that produced it.
+#: - "baseline": float64 numpy through the controller, plant and metrics. IEEE +, -, *, /, sqrt
+#:   round the same on every CPU; what may differ is a libm ulp (glibc picks FMA or non-FMA
+#:   variants of sin, exp ... by CPU) amplified by the closed loop over the episode. Measured:
+#:   every baseline row is bit-identical on an AVX-512 machine (where the table was made), on
+#:   an AVX2-only AMD EPYC, and there with numpy's X86_V3 loops disabled
+#:   (NPY_DISABLE_CPU_FEATURES=X86_V3). 1e-9 allows a 1e-16 ulp a growth of 1e7 over the
+#:   horizon; a change of any formula moves these metrics by far more than 1e-9.
+#: - "agent": float32 torch (MKL sgemm) through the network every step. Its actions differ by
+#:   a few float32 ulps across CPUs and BLAS paths (3.6e-7 at most, tests/test_safe_agents.py);
+#:   the parking episode is a contracting stabilisation, so they move its metrics by 2.5e-8
+#:   relative (AVX2 EPYC vs the AVX-512 table) and 8.8e-8 (there with MKL_CBWR=COMPATIBLE).
+#:   1e-6 keeps a margin of 10 over the worst measured and stays 4 orders below what a changed
+#:   weight or normalisation does. Long or chaotic agent episodes are not pinned here: their
+#:   last bits grow to percent (docs/reproducibility.md).
+_REL_TOL = {"baseline": 1e-9, "agent": 1e-6}
+_AGENTS = {"ppo_parking"}
 
-@pytest.mark.parametrize(("scenario", "policy"), sorted(PINNED), ids="/".join)
+
+@pytest.mark.parametrize(
+    ("scenario", "policy"), sorted(PINNED), ids=[f"{s}/{p}" for s, p in sorted(PINNED)]
+)
 def test_leaderboard_numbers_are_pinned(scenario: str, policy: str) -> None:
     sc = _SUITE[scenario]
     res = evaluate(policy, sc.env_id, sc.env_kwargs, episodes=1, seed=int(sc.seeds[0]))
@@ -131,4 +155,5 @@ def test_leaderboard_numbers_are_pinned(scenario: str, policy: str) -> None:
     assert ep.status == "ok", ep.reason
     for key, want in PINNED[(scenario, policy)].items():
         got = ep.metrics[key]
-        assert math.isclose(got, want, rel_tol=1e-9, abs_tol=1e-15), (key, got, want)
+        rel = _REL_TOL["agent" if policy in _AGENTS else "baseline"]
+        assert math.isclose(got, want, rel_tol=rel, abs_tol=1e-15), (key, got, want)

@@ -33,6 +33,15 @@ from nh_envs.bench.cli import main  # noqa: E402
 #: format: per agent, 128 observations of two of its own episodes and 128 drawn around its
 #: normalisation statistics (float32 observations, float32 actions)
 FIXTURE = Path(__file__).resolve().parent / "data" / "shipped_agent_actions.npz"
+#: tolerance of a shipped agent's action [normalised torque, in [-1, 1]] against the fixture.
+#: The actions are float32 outputs of an MLP (2 hidden layers of 64 to 256 units) whose dot
+#: products MKL's sgemm and torch's kernels sum in an order (SIMD width, FMA or not) that
+#: depends on the CPU. Measured against the fixture (made on an AVX-512 CPU): up to 3.6e-7 on
+#: an AVX2-only AMD EPYC (3 float32 ulps at 1.0), up to 8.3e-7 there with MKL_CBWR=COMPATIBLE
+#: (7 ulps). 1e-5 (84 ulps at 1.0) leaves a margin of 12 over the worst measured; an export
+#: that lost or changed a weight or the observation normalisation moves actions by 1e-3 or
+#: more (test_exported_agent_tolerance_catches_a_changed_weight).
+ACTION_ATOL = 1e-5
 ENV = "nh_envs/Tracking-v0"
 
 
@@ -367,6 +376,26 @@ def test_shipped_agents_are_safe_and_act_as_before_the_export():
         obs = fixture[f"{name}/obs"]
         assert obs.shape[0] == 256
         got = pol.predict(obs.astype(np.float64))[0]
-        np.testing.assert_array_equal(got, fixture[f"{name}/actions"], err_msg=name)
-        # a copy (what the evaluator runs per episode) acts the same
+        # the fixture was computed on another CPU: within ACTION_ATOL, not bit for bit
+        np.testing.assert_allclose(
+            got, fixture[f"{name}/actions"], rtol=0, atol=ACTION_ATOL, err_msg=name
+        )
+        # a copy (what the evaluator runs per episode) acts the same: same code, same
+        # machine, so bit for bit
         np.testing.assert_array_equal(copy.deepcopy(pol).predict(obs)[0], got, err_msg=name)
+
+
+def test_exported_agent_tolerance_catches_a_changed_weight(tmp_path):
+    """ACTION_ATOL is not so loose that it hides a real change: nudging one weight matrix of a
+    shipped agent by 1 % moves its actions against the fixture by more than the tolerance."""
+    from safetensors.numpy import load_file, save_file
+
+    d = _safe_copy(tmp_path, "ppo_parking")
+    weights = load_file(str(d / WEIGHTS_FILE))
+    key = next(k for k, w in weights.items() if w.ndim == 2)
+    weights[key] = (weights[key] * np.float32(1.01)).astype(weights[key].dtype)
+    save_file(weights, str(tmp_path / "w.safetensors"))
+    _rewrite(d, WEIGHTS_FILE, (tmp_path / "w.safetensors").read_bytes())
+    fixture = np.load(FIXTURE, allow_pickle=False)
+    got = load(d).predict(fixture["ppo_parking/obs"].astype(np.float64))[0]
+    assert np.abs(got - fixture["ppo_parking/actions"]).max() > 100 * ACTION_ATOL
