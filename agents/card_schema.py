@@ -16,9 +16,11 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+import nh_envs
 from nh_envs.validation import (
     InvalidTypeError,
     boolean,
+    choice,
     integer,
     known_keys,
     nonneg,
@@ -140,6 +142,12 @@ def _files(name: str, value: Any) -> dict[str, str]:
     return files
 
 
+def _task(name: str, value: Any) -> str:
+    """One of the tasks of the registered nh-envs envs (an unknown one would load and then be
+    "not applicable" everywhere)."""
+    return choice(name, _text(name, value), sorted({str(e["task"]) for e in nh_envs.ENV_IDS.values()}))
+
+
 def _optional_text(name: str, value: Any) -> str | None:
     return None if value is None else _text(name, value)
 
@@ -161,7 +169,7 @@ def _seconds(name: str, value: Any) -> float:
 _FIELDS: dict[str, Callable[[str, Any], Any]] = {
     "algo": check_algo,
     "env_id": _text,
-    "task": _text,
+    "task": _task,
     "name": _text,
     "command": _text,
     "env_kwargs": _dict,

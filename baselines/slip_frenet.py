@@ -114,7 +114,12 @@ class SlipFrenetGains:
         real_fields(self, positive_only=True, optional=False, skip=("delta1", "epsilon"))
         # δ1 is a floor of cos α_p: in (0, 1)
         real(f"{o}.delta1", self.delta1, lo=0.0, lo_open=True, hi=1.0, hi_open=True)
-        nonneg(f"{o}.epsilon", self.epsilon)
+        eps = nonneg(f"{o}.epsilon", self.epsilon)
+        if eps != 0.0:  # the plant's own range of ε (0 is the ε = 0 twin: no slip model)
+            try:
+                FlexibleParams(epsilon=eps)
+            except ValueError as exc:
+                raise ValueError(f"{o}.epsilon (the assumed ε): {exc}") from None
 
 
 def lookahead_coordinates(

@@ -41,7 +41,11 @@ __all__ = [
     "known_keys",
     "real_fields",
     "output_dir",
+    "file_name",
 ]
+
+#: characters that some filesystem refuses in a file name (POSIX: '/', NUL; Windows: the rest)
+_NOT_IN_FILE_NAMES = frozenset('/\\:*?"<>|')
 
 
 class InvalidTypeError(TypeError, ValueError):
@@ -320,3 +324,20 @@ def output_dir(
         f"{option} {out} is not empty (it holds {_listing(entries)}); pass --overwrite to write "
         f"into it (its files are kept) or choose another {option}"
     )
+
+
+def file_name(name: str, value: Any, *, most: int = 200) -> str:
+    """A string that is a file name on every filesystem nh-envs writes to (a scenario or policy
+    name becomes one: ``plots/<name>.png``): non-empty, at most ``most`` characters, no control
+    or other non-printable character (NUL, newline, tab ...), no space, none of
+    ``/ \\ : * ? " < > |``, and neither ``.`` nor ``..``."""
+    if not isinstance(value, str):
+        raise InvalidTypeError(f"{name} must be a string, got {type(value).__name__} {value!r}")
+    bad = sorted({c for c in value if not c.isprintable() or c.isspace() or c in _NOT_IN_FILE_NAMES})
+    if not value or value in (".", "..") or len(value) > most or bad:
+        why = f" (it holds {', '.join(repr(c) for c in bad)})" if bad else ""
+        raise ValueError(
+            f"{name} must be a non-empty file name of at most {most} printable characters, "
+            f"without spaces or any of / \\ : * ? \" < > |{why}, got {value!r}"
+        )
+    return value

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..evaluation import EVAL_SEED_BASE
+from ..validation import file_name
 
 __all__ = [
     "Scenario",
@@ -61,10 +62,7 @@ class Scenario:
     description: str = ""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name or any(c in self.name for c in " /"):
-            raise ValueError(
-                f"scenario name must be a non-empty string without spaces or '/', got {self.name!r}"
-            )
+        file_name("scenario name", self.name)  # it names files (plots/<name>.png)
         if not isinstance(self.env_kwargs, Mapping):
             raise ValueError(
                 f"scenario {self.name!r}: env_kwargs must be a mapping, got {self.env_kwargs!r}"
@@ -74,6 +72,12 @@ class Scenario:
             raise ValueError(
                 f"scenario {self.name!r}: seeds must be a non-empty list of integers, "
                 f"got {self.seeds!r}"
+            )
+        negative = [s for s in seeds if s < 0]
+        if negative:
+            raise ValueError(
+                f"scenario {self.name!r}: seeds must be integers >= 0 (numpy's and gymnasium's "
+                f"seeds), got {negative}"
             )
         if len(set(seeds)) != len(seeds):
             raise ValueError(f"scenario {self.name!r}: seeds repeat: {list(seeds)}")
