@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import argparse
 
-from . import cmd_bench, cmd_eval, cmd_export, cmd_list, cmd_play, cmd_sweep, cmd_train
+from . import (
+    cmd_bench,
+    cmd_compare,
+    cmd_eval,
+    cmd_export,
+    cmd_list,
+    cmd_play,
+    cmd_sweep,
+    cmd_train,
+)
 from .arguments import ArgumentParser
 from .errors import EPILOG
 
@@ -15,6 +24,7 @@ COMMANDS = {
     "list": cmd_list,
     "eval": cmd_eval,
     "bench": cmd_bench,
+    "compare": cmd_compare,
     "play": cmd_play,
     "export": cmd_export,
     "sweep": cmd_sweep,  # Ray Tune, through the agents package (nh-envs[rl,ray])
@@ -30,7 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=_FORMAT,
     )
-    sub = p.add_subparsers(dest="command", metavar="{list,eval,bench,play,export,sweep,train}")
+    sub = p.add_subparsers(dest="command", metavar="{list,eval,bench,compare,play,export,sweep,train}")
     sub.required = True
     for name, mod in COMMANDS.items():
         sp = sub.add_parser(
