@@ -145,7 +145,9 @@ def _files(name: str, value: Any) -> dict[str, str]:
 def _task(name: str, value: Any) -> str:
     """One of the tasks of the registered nh-envs envs (an unknown one would load and then be
     "not applicable" everywhere)."""
-    return choice(name, _text(name, value), sorted({str(e["task"]) for e in nh_envs.ENV_IDS.values()}))
+    return choice(
+        name, _text(name, value), sorted({str(e["task"]) for e in nh_envs.ENV_IDS.values()})
+    )
 
 
 def _optional_text(name: str, value: Any) -> str | None:

@@ -333,11 +333,13 @@ def file_name(name: str, value: Any, *, most: int = 200) -> str:
     ``/ \\ : * ? " < > |``, and neither ``.`` nor ``..``."""
     if not isinstance(value, str):
         raise InvalidTypeError(f"{name} must be a string, got {type(value).__name__} {value!r}")
-    bad = sorted({c for c in value if not c.isprintable() or c.isspace() or c in _NOT_IN_FILE_NAMES})
+    bad = sorted(
+        {c for c in value if not c.isprintable() or c.isspace() or c in _NOT_IN_FILE_NAMES}
+    )
     if not value or value in (".", "..") or len(value) > most or bad:
         why = f" (it holds {', '.join(repr(c) for c in bad)})" if bad else ""
         raise ValueError(
             f"{name} must be a non-empty file name of at most {most} printable characters, "
-            f"without spaces or any of / \\ : * ? \" < > |{why}, got {value!r}"
+            f'without spaces or any of / \\ : * ? " < > |{why}, got {value!r}'
         )
     return value

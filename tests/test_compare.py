@@ -154,7 +154,49 @@ def test_bad_arguments_exit_2_with_one_error_line(tiny_run, tmp_path, capsys, ca
     assert len(err) == 1 and err[0].startswith("error: ") and match in err[0], err
 
 
-@pytest.mark.parametrize("argv", [[], ["one"], ["a", "b", "--rtol", "-1"], ["a", "b", "--atol", "x"]])
+@pytest.mark.parametrize(
+    "argv", [[], ["one"], ["a", "b", "--rtol", "-1"], ["a", "b", "--atol", "x"]]
+)
 def test_usage_errors_exit_2(argv, capsys):
     assert main(["compare", *argv]) == 2
     assert "error: " in capsys.readouterr().err
+
+
+def test_run_json_records_what_decides_the_last_bits(tiny_run):
+    import numpy as np
+
+    num = json.loads((tiny_run / "run.json").read_text())["numerics"]
+    assert num["cpu"]["model"] and isinstance(num["cpu"]["simd_flags"], list)
+    assert num["numpy"]["version"] == np.__version__
+    assert set(num["numpy"]["dispatch_enabled"]) <= set(num["numpy"]["dispatch"])
+    assert isinstance(num["env"], dict)
+    try:
+        import importlib.metadata as md
+
+        torch_version = md.version("torch")
+    except md.PackageNotFoundError:
+        assert num["torch"] is None
+    else:
+        assert num["torch"]["version"] == torch_version
+        cap = num["torch"]["capability"]  # DEFAULT, AVX2, AVX512 (x86), SVE256 (arm) ...
+        assert isinstance(cap, str) and cap, num["torch"]
+
+
+def test_numerics_reads_the_dispatch_settings_and_imports_no_torch():
+    import os
+    import subprocess
+    import sys
+
+    pytest.importorskip("torch")
+    code = (
+        "import json, sys; from nh_envs.bench.numerics import numerics; n = numerics(); "
+        "print(json.dumps([n['torch']['capability'], n['env'], 'torch' in sys.modules]))"
+    )
+    root = str(Path(__file__).resolve().parents[1])
+    env = dict(os.environ, ATEN_CPU_CAPABILITY="default", PYTHONPATH=root)
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    ).stdout
+    cap, settings, loaded = json.loads(out.strip().splitlines()[-1])
+    assert cap == "DEFAULT" and settings["ATEN_CPU_CAPABILITY"] == "default"
+    assert not loaded  # nh_envs never imports torch: the probe ran in a subprocess

@@ -19,6 +19,7 @@ from typing import Any
 
 from ..evaluation import metrics as _m
 from .leaderboard import LEADERBOARD_METRICS, BenchResult, Entry, sim_to_sim_gap, summary
+from .numerics import numerics
 
 __all__ = ["write_csv", "write_markdown", "write_run_json", "write_results", "result_files"]
 
@@ -273,6 +274,7 @@ def write_run_json(
         "git_commit": commit,
         "git_dirty": None if dirty is None else bool(dirty),
         "versions": _versions(),
+        "numerics": numerics(),  # CPU, SIMD dispatch: what decides the last bits
         "n_jobs": n_jobs,
         "cpu_count": os.cpu_count(),
         "wall_time_s": round(res.wall_time_s, 2),

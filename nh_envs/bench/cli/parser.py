@@ -40,7 +40,9 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=_FORMAT,
     )
-    sub = p.add_subparsers(dest="command", metavar="{list,eval,bench,compare,play,export,sweep,train}")
+    sub = p.add_subparsers(
+        dest="command", metavar="{list,eval,bench,compare,play,export,sweep,train}"
+    )
     sub.required = True
     for name, mod in COMMANDS.items():
         sp = sub.add_parser(
