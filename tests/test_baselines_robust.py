@@ -29,6 +29,7 @@ import baselines
 import nh_envs  # noqa: F401  (registers the ids)
 from baselines.base import BASELINES, Baseline, NotApplicableError
 from baselines.nn_backstepping import NNGains, project_weights
+from nh_envs.dynamics.flexible.model import EPSILON_RANGE
 
 hyp = pytest.importorskip("hypothesis")
 st = pytest.importorskip("hypothesis.strategies")
@@ -344,7 +345,12 @@ def _field_spec(gains: type, field: str) -> tuple[Any, list[Any]]:
         return st.integers(1, 20), [None, True, 1.0, 2.5, "3", 0, -1, 1 + 0j, np.nan]
     if field == "delta1":
         return st.floats(1e-3, 0.999), [*_NOT_POSITIVE, 1.0, 1.5]
-    if field in ("epsilon", "excitation_time", "sigma_wheel", "q_xy", "q_theta"):
+    if field == "epsilon":  # the ε assumed by slip_frenet: 0 or in the flexible plant's range
+        lo, hi = EPSILON_RANGE
+        return st.one_of(st.just(0.0), st.floats(lo, hi)), [
+            *[v for v in _NOT_POSITIVE if not (isinstance(v, float) and v == 0.0)],
+            lo / 2, hi * 2, 1e-12, 1e300]  # fmt: skip
+    if field in ("excitation_time", "sigma_wheel", "q_xy", "q_theta"):
         return _NONNEG, [v for v in _NOT_POSITIVE if not (isinstance(v, float) and v == 0.0)]
     if field == "excitation_speeds":  # any two real numbers
         return _seqs(st.floats(-10.0, 10.0), 2), [None, 1.0, "ab", True, 1 + 0j, [1.0],
