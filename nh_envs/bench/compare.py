@@ -80,13 +80,20 @@ class Tolerance:
         return "exact" if self.exact else f"rtol {self.rtol:g}, atol {self.atol:g}"
 
 
-#: relative tolerance of the continuous metrics (errors, efforts, rates, slip). Measured
-#: (docs/reproducibility.md): float64 baseline rows are bit-identical across CPUs and numpy /
-#: MKL / torch dispatch; an agent on a contracting episode moves by ~1e-7 relative (a few
-#: float32 ulps of its actions, damped by the loop). 1e-6 passes those with a margin of 10 and
-#: flags every episode whose last bits grew: a chaotic or marginal one, whose number is then
-#: not a property of the policy alone.
-DEFAULT_RTOL = 1e-6
+#: relative tolerance of the continuous metrics (errors, efforts, slip). Measured on the smoke
+#: suite (docs/reproducibility.md: an AVX2 EPYC, native dispatch against
+#: ATEN_CPU_CAPABILITY=default MKL_CBWR=COMPATIBLE NPY_DISABLE_CPU_FEATURES=X86_V3): every
+#: baseline row is bit-identical; the agents' rows move by 5.5e-7 relative at most (a few
+#: float32 ulps of their actions, damped by a contracting loop). 1e-5 passes those with a
+#: margin of 18 and flags every episode whose last bits grew to 1e-5 and beyond: a chaotic or
+#: marginal one (the default suite has some at percent), whose number is then a property of
+#: the CPU as much as of the policy.
+DEFAULT_RTOL = 1e-5
+#: per-metric relative tolerance where it is not DEFAULT_RTOL. ``torque_rate`` is the RMS of
+#: the difference of consecutive torques: an action error of a few ulps of τ_max is relative
+#: to |Δτ|, 10 to 100 times smaller than |τ|, so it grows by as much (measured: 6.7e-6 for
+#: sac_tracking, whose actions jitter). 1e-4 keeps a margin of 15.
+_RTOL = {"torque_rate": 1e-4}
 #: absolute floors [metric unit], far below anything physical: where a metric is ~0 (a
 #: steady-state error of 1e-9 m, a slip of 1e-12 m/s) the relative test alone would flag the
 #: rounding of a number that means "zero".
@@ -107,7 +114,8 @@ _ATOL = {
 
 def tolerance(column: str, rtol: float | None = None, atol: float | None = None) -> Tolerance:
     """The tolerance of a leaderboard column (``rmse_pos_mean`` ...): exact for :data:`EXACT`,
-    else :data:`DEFAULT_RTOL` and the metric's absolute floor, replaced by ``rtol`` / ``atol``
+    else the metric's relative tolerance (:data:`DEFAULT_RTOL` unless listed in ``_RTOL``) and
+    its absolute floor, replaced by ``rtol`` / ``atol``
     when given. A column this module does not know is compared exactly (a new column must get
     a justified tolerance here before it is compared loosely)."""
     if column in EXACT:
@@ -116,7 +124,8 @@ def tolerance(column: str, rtol: float | None = None, atol: float | None = None)
     if metric not in _ATOL:
         return Tolerance(exact=True)
     return Tolerance(
-        rtol=DEFAULT_RTOL if rtol is None else rtol, atol=_ATOL[metric] if atol is None else atol
+        rtol=_RTOL.get(metric, DEFAULT_RTOL) if rtol is None else rtol,
+        atol=_ATOL[metric] if atol is None else atol,
     )
 
 
