@@ -25,8 +25,8 @@ PY=${PY:-.venv/bin/python}
 GENERIC=(ATEN_CPU_CAPABILITY=default MKL_CBWR=COMPATIBLE)
 if "$PY" - <<'EOF_PY' 2>/dev/null; then GENERIC+=(NPY_DISABLE_CPU_FEATURES=X86_V3); fi
 import sys
-from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
-sys.exit(0 if "X86_V3" in __cpu_dispatch__ and __cpu_features__.get("X86_V3") else 1)
+from nh_envs.bench.numerics import numpy_dispatch
+sys.exit(0 if "X86_V3" in numpy_dispatch()["dispatch_enabled"] else 1)
 EOF_PY
 
 mkdir -p "$OUT"

@@ -37,10 +37,10 @@ FIXTURE_TESTS = (
 #: what the subprocess reports of its dispatch before it runs the tests
 _PROBE = """
 import json, sys
-import numpy, torch
-from numpy._core._multiarray_umath import __cpu_features__
+import torch
+from nh_envs.bench.numerics import numpy_dispatch
 json.dump({"aten": torch.backends.cpu.get_cpu_capability(),
-           "x86_v3": bool(__cpu_features__.get("X86_V3", False))}, sys.stdout)
+           "x86_v3": "X86_V3" in numpy_dispatch()["dispatch_enabled"]}, sys.stdout)
 print()
 import pytest
 sys.exit(pytest.main(["-q", "-p", "no:cacheprovider", *sys.argv[1:]]))
@@ -50,10 +50,10 @@ sys.exit(pytest.main(["-q", "-p", "no:cacheprovider", *sys.argv[1:]]))
 def lowered_dispatch_env() -> dict[str, str]:
     """The environment of the lowered dispatch: this one, with the three settings above (the
     numpy one only where numpy can disable X86_V3: it refuses features it does not dispatch)."""
-    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+    from nh_envs.bench.numerics import numpy_dispatch
 
     env = dict(os.environ, ATEN_CPU_CAPABILITY="default", MKL_CBWR="COMPATIBLE")
-    if "X86_V3" in __cpu_dispatch__ and __cpu_features__.get("X86_V3"):
+    if "X86_V3" in numpy_dispatch()["dispatch_enabled"]:
         env["NPY_DISABLE_CPU_FEATURES"] = "X86_V3"
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     env.setdefault("SDL_VIDEODRIVER", "dummy")

@@ -259,11 +259,12 @@ def compare_dirs(
             f"SNAPSHOT: {only_b}); they come from different nh-envs versions"
         )
     if set(rows_a) != set(rows_b):
-        only_a = sorted(set(rows_a) - set(rows_b))
-        only_b = sorted(set(rows_b) - set(rows_a))
+        rows_only_a = sorted(set(rows_a) - set(rows_b))
+        rows_only_b = sorted(set(rows_b) - set(rows_a))
         raise CompareError(
             "the leaderboards have different (scenario, policy) rows (only in RUN: "
-            f"{_listing(only_a) or 'none'}; only in SNAPSHOT: {_listing(only_b) or 'none'}); "
+            f"{_listing(rows_only_a) or 'none'}; only in SNAPSHOT: "
+            f"{_listing(rows_only_b) or 'none'}); "
             "run the same suite and policies"
         )
     tols = {c: tolerance(c, rtol, atol) for c in cols_a if c not in IGNORED and c not in KEY}

@@ -18,6 +18,7 @@ the same versions and the same dispatch settings, which this records:
 
 from __future__ import annotations
 
+import importlib
 import importlib.metadata as md
 import importlib.util
 import json
@@ -27,7 +28,14 @@ import subprocess
 import sys
 from typing import Any
 
-__all__ = ["DISPATCH_ENV", "SIMD_FLAG_PREFIXES", "TORCH_PROBE", "numerics", "cpu_info"]
+__all__ = [
+    "DISPATCH_ENV",
+    "SIMD_FLAG_PREFIXES",
+    "TORCH_PROBE",
+    "numerics",
+    "cpu_info",
+    "numpy_dispatch",
+]
 
 #: environment variables that change which SIMD path numpy, MKL, OpenBLAS or torch runs
 DISPATCH_ENV = (
@@ -53,7 +61,7 @@ TORCH_PROBE = (
 
 def cpu_info() -> dict[str, Any]:
     """The CPU's model name and SIMD flags."""
-    model, flags = "", []
+    model, flags = "", list[str]()
     try:
         with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
             for line in fh:
@@ -76,14 +84,15 @@ def cpu_info() -> dict[str, Any]:
     }
 
 
-def _numpy() -> dict[str, Any]:
+def numpy_dispatch() -> dict[str, Any]:
+    """numpy's version, SIMD targets (baseline, dispatched, enabled here) and BLAS."""
     import numpy as np
 
     out: dict[str, Any] = {"version": np.__version__}
-    try:
-        from numpy._core import _multiarray_umath as um
+    try:  # private, but the one place numpy states its dispatch (numpy.show_runtime prints it)
+        um = importlib.import_module("numpy._core._multiarray_umath")
     except ImportError:  # numpy < 2
-        from numpy.core import _multiarray_umath as um  # type: ignore[no-redef]
+        um = importlib.import_module("numpy.core._multiarray_umath")
     features = getattr(um, "__cpu_features__", {})
     out["baseline"] = list(getattr(um, "__cpu_baseline__", []))
     out["dispatch"] = list(getattr(um, "__cpu_dispatch__", []))
@@ -130,7 +139,7 @@ def numerics(probe_torch: bool = True) -> dict[str, Any]:
     subprocess (the capability is then recorded only if torch is loaded)."""
     return {
         "cpu": cpu_info(),
-        "numpy": _numpy(),
+        "numpy": numpy_dispatch(),
         "torch": _torch(probe_torch),
         "env": {k: os.environ[k] for k in DISPATCH_ENV if k in os.environ},
     }
