@@ -60,7 +60,7 @@ def _copy(src: Path, dst: Path) -> Path:
 def test_a_run_against_itself_is_within_tolerance(tiny_run, capsys):
     assert main(["compare", str(tiny_run), str(tiny_run)]) == 0
     out = capsys.readouterr().out
-    assert "within tolerance" in out and "2 rows" in out
+    assert "within tolerance" in out and "2 rows" in out and " 0 beyond" in out
     assert main(["compare", str(SNAPSHOT), str(SNAPSHOT)]) == 0  # the committed snapshot
     assert "episode statuses not compared" in capsys.readouterr().out  # it has no episodes
 
@@ -87,18 +87,17 @@ def test_exact_columns_and_tolerances(tiny_run, tmp_path):
     assert tolerance("failed").exact and tolerance("success_mean").exact
     assert tolerance("rank").exact and tolerance("some_new_column").exact
     t = tolerance("rmse_pos_ss_lo")
-    assert (t.rtol, t.atol, t.exact) == (1e-5, 1e-9, False)
-    assert tolerance("torque_rate_mean").rtol == 1e-4
+    assert (t.rtol, t.atol, t.exact) == (1e-3, 1e-9, False)
     assert tolerance("saturation_mean").atol == 1e-3
     other = _copy(tiny_run, tmp_path / "o")
     r = rows[0]
     base = float(r["rmse_pos_mean"])
-    r["rmse_pos_mean"] = repr(base * (1 + 5e-6))  # within 1e-5
+    r["rmse_pos_mean"] = repr(base * (1 + 5e-4))  # within 1e-3
     r["step_cost_us_mean"] = "1e9"  # ignored
     r["reason"] = "anything"  # ignored
     _write(other, cols, rows)
     assert compare_dirs(str(other), str(tiny_run)).ok
-    r["rmse_pos_mean"] = repr(base * (1 + 5e-5))  # beyond
+    r["rmse_pos_mean"] = repr(base * (1 + 5e-3))  # beyond
     r["failed"] = "1"  # exact: a flip of an outcome
     _write(other, cols, rows)
     res = compare_dirs(str(other), str(tiny_run))

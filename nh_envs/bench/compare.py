@@ -14,9 +14,10 @@ differs (``ok`` against ``failed`` ...) when both directories hold ``episodes.js
 
 Why the cells differ at all: numpy, MKL and torch pick their SIMD code by CPU, so the last bits
 of float arithmetic differ between machines (docs/reproducibility.md). The float64 baselines
-are bit-identical across the machines and dispatch settings measured; the float32 agents'
-actions differ by a few ulps, which a contracting closed loop keeps at ~1e-7 relative and a
-chaotic or marginal episode grows to percent. The defaults are tight enough to flag the latter
+are bit-identical across the machines and dispatch settings measured but where numpy's SIMD
+loops enter (nn_backstepping); the float32 agents' actions differ by a few ulps, which a
+contracting closed loop keeps near 1e-4 relative at most and a chaotic or marginal episode grows to
+percent. The defaults are tight enough to flag the latter
 (that is what the command is for) and loose enough to pass the former.
 """
 
@@ -80,20 +81,16 @@ class Tolerance:
         return "exact" if self.exact else f"rtol {self.rtol:g}, atol {self.atol:g}"
 
 
-#: relative tolerance of the continuous metrics (errors, efforts, slip). Measured on the smoke
-#: suite (docs/reproducibility.md: an AVX2 EPYC, native dispatch against
-#: ATEN_CPU_CAPABILITY=default MKL_CBWR=COMPATIBLE NPY_DISABLE_CPU_FEATURES=X86_V3): every
-#: baseline row is bit-identical; the agents' rows move by 5.5e-7 relative at most (a few
-#: float32 ulps of their actions, damped by a contracting loop). 1e-5 passes those with a
-#: margin of 18 and flags every episode whose last bits grew to 1e-5 and beyond: a chaotic or
-#: marginal one (the default suite has some at percent), whose number is then a property of
-#: the CPU as much as of the policy.
-DEFAULT_RTOL = 1e-5
-#: per-metric relative tolerance where it is not DEFAULT_RTOL. ``torque_rate`` is the RMS of
-#: the difference of consecutive torques: an action error of a few ulps of τ_max is relative
-#: to |Δτ|, 10 to 100 times smaller than |τ|, so it grows by as much (measured: 6.7e-6 for
-#: sac_tracking, whose actions jitter). 1e-4 keeps a margin of 15.
-_RTOL = {"torque_rate": 1e-4}
+#: relative tolerance of the continuous metrics (errors, efforts, rates, slip). Measured
+#: (docs/reproducibility.md) on an AVX2 EPYC, native dispatch against ATEN_CPU_CAPABILITY=default
+#: MKL_CBWR=COMPATIBLE NPY_DISABLE_CPU_FEATURES=X86_V3, and against the committed snapshot (an
+#: AVX-512 machine): the rows of a contracting episode move by 1.2e-4 relative at most (a few
+#: float32 ulps of an agent's actions, or numpy's float64 SIMD loops, damped by the loop);
+#: the rows of a chaotic or marginal episode by 2.7e-2 to 4.5 (ppo_tracking on fierro_vertical,
+#: sac_tracking on fierro_line, nn_backstepping on flex_eps1e-4_lowgrip). 1e-3 sits in that gap
+#: (a margin of 8 over the first, 27 under the second) and is what the leaderboard prints: a
+#: cell within 1e-3 shows the same 3 significant digits, or the last one off by one.
+DEFAULT_RTOL = 1e-3
 #: absolute floors [metric unit], far below anything physical: where a metric is ~0 (a
 #: steady-state error of 1e-9 m, a slip of 1e-12 m/s) the relative test alone would flag the
 #: rounding of a number that means "zero".
@@ -114,8 +111,7 @@ _ATOL = {
 
 def tolerance(column: str, rtol: float | None = None, atol: float | None = None) -> Tolerance:
     """The tolerance of a leaderboard column (``rmse_pos_mean`` ...): exact for :data:`EXACT`,
-    else the metric's relative tolerance (:data:`DEFAULT_RTOL` unless listed in ``_RTOL``) and
-    its absolute floor, replaced by ``rtol`` / ``atol``
+    else :data:`DEFAULT_RTOL` and the metric's absolute floor, replaced by ``rtol`` / ``atol``
     when given. A column this module does not know is compared exactly (a new column must get
     a justified tolerance here before it is compared loosely)."""
     if column in EXACT:
@@ -124,7 +120,7 @@ def tolerance(column: str, rtol: float | None = None, atol: float | None = None)
     if metric not in _ATOL:
         return Tolerance(exact=True)
     return Tolerance(
-        rtol=_RTOL.get(metric, DEFAULT_RTOL) if rtol is None else rtol,
+        rtol=DEFAULT_RTOL if rtol is None else rtol,
         atol=_ATOL[metric] if atol is None else atol,
     )
 
@@ -171,6 +167,7 @@ class Comparison:
 
     rows: int  # (scenario, policy) rows compared
     cells: int  # cells compared
+    identical: int  # cells equal as written (bit for bit)
     beyond: tuple[Cell, ...]
     flips: tuple[EpisodeFlip, ...]
     notes: tuple[str, ...] = field(default=())
@@ -269,13 +266,16 @@ def compare_dirs(
         )
     tols = {c: tolerance(c, rtol, atol) for c in cols_a if c not in IGNORED and c not in KEY}
     beyond: list[Cell] = []
+    identical = 0
     for key in sorted(rows_a, key=lambda k: (k[1], k[0])):  # grouped by policy, then scenario
         a, b = rows_a[key], rows_b[key]
         for col, tol in tols.items():
+            identical += a[col] == b[col]
             if not _within(a[col], b[col], tol):
                 beyond.append(Cell(key[1], key[0], col, a[col], b[col], tol))
     flips, notes = _flips(run, snapshot)
-    return Comparison(len(rows_a), len(rows_a) * len(tols), tuple(beyond), flips, notes)
+    cells = len(rows_a) * len(tols)
+    return Comparison(len(rows_a), cells, identical, tuple(beyond), flips, notes)
 
 
 def _flips(run: str, snapshot: str) -> tuple[tuple[EpisodeFlip, ...], tuple[str, ...]]:

@@ -19,8 +19,8 @@ DESCRIPTION = (
     "Compare the leaderboard.csv of two nh-envs bench output directories (RUN against "
     "SNAPSHOT) cell by cell, step_cost_us and reason aside, and the status of their episodes "
     "(episodes.jsonl). Counts, ranks and success/failure are compared exactly; the continuous "
-    "metrics within |run - snapshot| <= atol + rtol |snapshot| (default rtol 1e-5, 1e-4 for "
-    "torque_rate; atol a per-metric floor: 1e-9 in SI units, 1e-3 for saturation). Exit 0 within tolerance, 1 "
+    "metrics within |run - snapshot| <= atol + rtol |snapshot| (default rtol 1e-3, the "
+    "leaderboard's 3 significant digits; atol a per-metric floor: 1e-9 in SI units, 1e-3 for saturation). Exit 0 within tolerance, 1 "
     "not. See docs/reproducibility.md."
 )
 #: at most this many cells are listed per (policy, scenario)
@@ -34,7 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--rtol",
         type=nonneg_float,
         default=None,
-        help="relative tolerance of every continuous metric (default 1e-5, torque_rate 1e-4)",
+        help="relative tolerance of every continuous metric (default 1e-3)",
     )
     p.add_argument(
         "--atol",
@@ -71,11 +71,12 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
         print(f"\n{len(res.flips)} episode(s) whose status differs:")
         body = [[f.policy, f.scenario, str(f.seed), f.run, f.snapshot, f.reason] for f in res.flips]
         print(table(["policy", "scenario", "seed", "run", "snapshot", "reason"], body))
+    print(
+        f"{'within tolerance' if res.ok else 'summary'}: {res.cells} cells of {res.rows} rows "
+        f"({args.run} against {args.snapshot}): {res.identical} bit for bit, "
+        f"{res.cells - res.identical - len(res.beyond)} within tolerance, {len(res.beyond)} beyond"
+    )
     if res.ok:
-        print(
-            f"within tolerance: {res.cells} cells of {res.rows} rows "
-            f"({args.run} against {args.snapshot})"
-        )
         return EXIT_OK
     return EXIT_FAILURE
 
