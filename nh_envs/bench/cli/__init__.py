@@ -1,4 +1,4 @@
-"""``nh-envs``: list, eval, bench, play and train (``nh-envs <command> --help``).
+"""``nh-envs``: list, eval, bench, compare, play and train (``nh-envs <command> --help``).
 
 * ``nh-envs list``: env ids, the installed policies (baselines, shipped agents, third-party
   packages) and the suites.
@@ -6,6 +6,8 @@
   a metrics table (or ``--json``).
 * ``nh-envs bench --suite default --policies all --out results/ [--overwrite]``: the
   leaderboard (CSV, Markdown, PNG plots, run.json).
+* ``nh-envs compare RUN SNAPSHOT [--rtol R] [--atol A]``: two bench outputs cell by cell
+  (exit 0 within tolerance, 1 not; docs/reproducibility.md).
 * ``nh-envs play --policy ... --env ... [--video out.gif|out.mp4]``: render one episode.
 * ``nh-envs train ...``: the agents package's trainer (needs ``pip install 'nh-envs[rl]'``).
 
