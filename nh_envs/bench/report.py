@@ -22,6 +22,7 @@ from ..evaluation import metrics as _m
 from . import aggregates as _agg
 from .aggregate_plots import PLOT_FILES as _AGG_PLOTS
 from .leaderboard import LEADERBOARD_METRICS, BenchResult, Entry, sim_to_sim_gap, summary
+from .numerics import numerics
 from .protocol import RESOLUTION
 
 __all__ = ["write_csv", "write_markdown", "write_run_json", "write_results", "result_files"]
@@ -288,6 +289,7 @@ def write_run_json(
         "git_commit": commit,
         "git_dirty": None if dirty is None else bool(dirty),
         "versions": _versions(),
+        "numerics": numerics(),  # CPU, SIMD dispatch: what decides the last bits
         "n_jobs": n_jobs,
         "cpu_count": os.cpu_count(),
         "wall_time_s": round(res.wall_time_s, 2),
