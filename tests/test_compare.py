@@ -89,6 +89,8 @@ def test_exact_columns_and_tolerances(tiny_run, tmp_path):
     t = tolerance("rmse_pos_ss_lo")
     assert (t.rtol, t.atol, t.exact) == (1e-3, 1e-9, False)
     assert tolerance("saturation_mean").atol == 1e-3
+    for column in ("rmse_pos_ss_iqm", "rmse_pos_ss_iqm_lo", "rmse_pos_ss_iqm_hi"):  # the IQM
+        assert (tolerance(column).rtol, tolerance(column).exact) == (1e-3, False)
     other = _copy(tiny_run, tmp_path / "o")
     r = rows[0]
     base = float(r["rmse_pos_mean"])

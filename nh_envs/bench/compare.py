@@ -116,7 +116,9 @@ def tolerance(column: str, rtol: float | None = None, atol: float | None = None)
     a justified tolerance here before it is compared loosely)."""
     if column in EXACT:
         return Tolerance(exact=True)
-    metric = column.rsplit("_", 1)[0]
+    metric = column  # rmse_pos_ss_mean, rmse_pos_ss_iqm_lo ... -> rmse_pos_ss
+    for suffix in ("_lo", "_hi", "_mean", "_iqm"):
+        metric = metric.removesuffix(suffix)
     if metric not in _ATOL:
         return Tolerance(exact=True)
     return Tolerance(
