@@ -3,8 +3,13 @@ PY      ?= python3
 VENV    := .venv
 VPY     := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
+DOCS_STAMP := $(VENV)/.installed-docs
+DOCS_OUT   := docs/_build/html
+# -E: read every page again (a warning of an earlier build is never hidden by the cache);
+# -W --keep-going: any warning fails the build, after reporting all of them
+SPHINXOPTS ?= -E -W --keep-going -q
 
-.PHONY: test bench lint lint-imports venv clean test-slow
+.PHONY: test bench lint lint-imports venv clean test-slow docs docs-serve
 
 venv: $(STAMP)
 
@@ -36,5 +41,17 @@ lint: $(STAMP)
 lint-imports: $(STAMP)
 	$(VENV)/bin/lint-imports --no-cache --no-logo
 
+# the documentation site (docs/README.md): the `docs` extra on top of make test's install
+$(DOCS_STAMP): $(STAMP) pyproject.toml
+	$(VPY) -m pip install --quiet -e ".[all,dev,docs]"
+	touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	SDL_VIDEODRIVER=dummy MPLBACKEND=Agg $(VPY) -m sphinx $(SPHINXOPTS) -b html docs $(DOCS_OUT)
+	@echo "docs: $(DOCS_OUT)/index.html (serve: make docs-serve)"
+
+docs-serve: docs
+	$(VPY) -m http.server --bind 127.0.0.1 --directory $(DOCS_OUT) 8000
+
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build *.egg-info docs/_build docs/envs docs/api docs/_generated
