@@ -25,6 +25,8 @@ _BLOCK = re.compile(r"^```(python|py|python3)\s*\n(.*?)^```", re.S | re.M)
 
 def _gen():
     """docs/_ext/nh_docs_gen.py, the generator of the site's pages."""
+    if str(DOCS / "_ext") not in sys.path:
+        sys.path.insert(0, str(DOCS / "_ext"))
     spec = importlib.util.spec_from_file_location("nh_docs_gen", DOCS / "_ext" / "nh_docs_gen.py")
     assert spec is not None and spec.loader is not None
     mod = importlib.util.module_from_spec(spec)

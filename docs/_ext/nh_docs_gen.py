@@ -21,372 +21,52 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import importlib
-import inspect
 import io
 import json
+import math
 import os
 import pkgutil
 import re
 import sys
 import warnings
-from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[2]
+from nh_docs_common import (
+    ROOT,
+    _docstring,
+    _import_first,
+    _md,
+    _rst,
+    _table,
+    env_ids,
+    slug,
+)
+from nh_docs_envs import (
+    _docstring_section,
+    _field_comments,
+    env_index,
+    env_kwarg_rows,
+    env_kwargs_table,
+    env_page,
+)
+from nh_docs_rst import DocstringDebt, rst_problems
+
+__all__ = [
+    "env_ids",
+    "env_kwarg_rows",
+    "env_page",
+    "generate",
+    "public_modules",
+    "rst_problems",
+    "setup",
+    "slug",
+]
+
 #: the packages whose public modules get an API page
 API_PACKAGES = ("nh_envs", "baselines", "agents")
-#: the id prefix of nh-envs' registered environments
-ENV_PREFIX = "nh_envs/"
 #: generated directories and files (relative to the docs source dir; all git-ignored)
 GENERATED = ("envs", "api", "_generated")
-
-
-# -- small helpers --------------------------------------------------------------------------
-def _import_first(*names: str) -> Any:
-    """The first of the modules ``names`` that imports without a DeprecationWarning (the core
-    refactor moves modules, e.g. ``nh_envs.config`` -> ``nh_envs.sim.config``, and keeps the
-    old path as a deprecated alias), else the first that imports at all."""
-    fallback = None
-    for name in names:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            try:
-                mod = importlib.import_module(name)
-            except ImportError:
-                continue
-        if not any(issubclass(w.category, DeprecationWarning) for w in caught):
-            return mod
-        fallback = fallback or mod
-    if fallback is None:
-        raise ImportError(f"none of {names} can be imported")
-    return fallback
-
-
-def slug(env_id: str) -> str:
-    """The page name of an env id: ``nh_envs/Tracking-v0`` -> ``Tracking-v0``."""
-    return env_id.split("/", 1)[-1]
-
-
-def env_ids() -> list[str]:
-    """Every registered id of nh-envs, in registration order."""
-    import gymnasium as gym
-
-    import nh_envs  # noqa: F401  (registers the ids)
-
-    return [i for i in gym.registry if i.startswith(ENV_PREFIX)]
-
-
-def _cell(text: Any) -> str:
-    """A Markdown table cell: one line, pipes escaped."""
-    s = " ".join(str(text).split())
-    return s.replace("|", "\\|")
-
-
-def _code(value: Any) -> str:
-    return "`" + _cell(repr(value) if not isinstance(value, str) else repr(value)) + "`"
-
-
-def _table(header: Iterable[str], rows: Iterable[Iterable[Any]]) -> str:
-    header = list(header)
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(_cell(c) for c in row) + " |" for row in rows]
-    return "\n".join(out) + "\n"
-
-
-def _docstring(obj: Any) -> str:
-    return inspect.cleandoc(obj.__doc__ or "")
-
-
-def _md(text: str) -> str:
-    """Inline reStructuredText of a docstring as MyST Markdown: ``:role:`x``` -> ``{py:role}`x```,
-    double backquotes -> single ones."""
-    text = re.sub(r":(?:py:)?(\w+):`([^`]+)`", r"{py:\1}`\2`", text)
-    return re.sub(r"``([^`]+)``", r"`\1`", text)
-
-
-def _rst(text: str) -> str:
-    """reStructuredText (a docstring) inside a MyST page; shown verbatim if it is not valid
-    (its module's API page lists it in docs/docstring_debt.txt)."""
-    text = text.strip()
-    if rst_problems(text):
-        return "```text\n" + text + "\n```\n"
-    return "```{eval-rst}\n" + text + "\n```\n"
-
-
-# -- the env kwargs: the one place the integrator adapts ------------------------------------
-#: meanings of the kwargs that have no EnvConfig field comment; used only while the core has
-#: no kwarg list with meanings (the core refactor gives ENV_KWARGS name/type/default/meaning,
-#: and then this table is not read)
-_FALLBACK_MEANINGS = {
-    "plant": '"rigid", "flexible" (with epsilon=, grip=) or "pymunk" (with grip=, obstacles=, arena=)',
-    "robot": "a preset name (nh_envs.PRESETS) or a RobotParams: the nominal robot controllers believe",
-    "reference": "a built-in reference name or a Reference/Path; its own kwargs are passed flat (radius=, speed=, seed= ...)",
-    "target": "parking: the target pose (x [m], y [m], θ [rad])",
-    "path_speed": "path following: the desired speed [m/s], or (v0, v1) ramped over the episode",
-    "noise": 'Gaussian measurement noise {"pose": σ, "wheel_speeds": σ}',
-    "observation": '"task" (for RL: invariant to the robot\'s placement) or "measurement" (for controllers)',
-    "epsilon": "flexible plant: the slip parameter ε >= 0 (ε = 0 is the rigid plant)",
-    "grip": "flexible and pymunk plants: the friction coefficient µ_f of the tyre-ground contact",
-    "obstacles": 'pymunk plant: [{"type": "circle", "center": [x, y], "radius": r}, {"type": "box", ...}]',
-    "arena": "pymunk plant: half-size of the walled square [m]",
-    "collision_terminates": "pymunk plant: whether a collision ends the episode (None: parking only)",
-    "randomize": "per-episode domain randomisation (nh_envs.randomization)",
-    "render_mode": '"rgb_array" or "human"',
-    "mismatch": 'factors on the true robot, e.g. {"mass": 1.5, "inertia": 1.5}',
-    "disturbance": 'None, "noise", or {"kind": "sinusoid", "amplitude": [...], "frequency": [...]}',
-}
-
-
-def _field_comments(cls: type) -> dict[str, str]:
-    """``name -> trailing comment`` of the fields of a dataclass, read from its source (a comment
-    on its own line just above a field counts too)."""
-    try:
-        src = inspect.getsource(cls)
-    except (OSError, TypeError):
-        return {}
-    out: dict[str, str] = {}
-    pending: list[str] = []
-    for line in src.splitlines():
-        s = line.strip()
-        if s.startswith("#"):
-            pending.append(s.lstrip("#").strip())
-            continue
-        m = re.match(r"(\w+)\s*:[^=#]*(?:=[^#]*)?(?:#\s*(.*))?$", s)
-        if m and not s.startswith(("def ", "return", "raise", "if ", "for ")):
-            comment = m.group(2) or " ".join(pending)
-            if comment:
-                out.setdefault(m.group(1), comment.strip())
-        pending = []
-    return out
-
-
-def env_kwarg_rows() -> list[tuple[str, str, str, str]]:
-    """Every env kwarg as ``(name, type, default, meaning)``: THE function to adapt when the
-    env's kwarg list changes shape.
-
-    1. If the config module's ``ENV_KWARGS`` holds objects (spec values with ``name`` and
-       ``type``/``default``/``meaning`` or ``doc``/``description``/``help`` attributes, or
-       mappings with those keys), they are read as they are.
-    2. Otherwise (today: a tuple of names) the type and default come from the signature of
-       ``NonholonomicEnv.__init__`` and the meaning from the comment of the ``EnvConfig`` field of
-       the same name, else from :data:`_FALLBACK_MEANINGS`.
-    """
-    config = _import_first("nh_envs.sim.config", "nh_envs.config")
-    env_mod = _import_first("nh_envs.sim.env", "nh_envs.env")
-    kwargs = config.ENV_KWARGS
-
-    def get(obj: Any, *names: str) -> Any:
-        for n in names:
-            if isinstance(obj, dict) and n in obj:
-                return obj[n]
-            if hasattr(obj, n):
-                return getattr(obj, n)
-        return None
-
-    rows: list[tuple[str, str, str, str]] = []
-    if any(not isinstance(k, str) for k in kwargs):
-        for spec in kwargs:
-            name = spec if isinstance(spec, str) else get(spec, "name")
-            typ = get(spec, "type", "annotation", "kind")
-            typ = getattr(typ, "__name__", typ)
-            default = get(spec, "default")
-            meaning = get(spec, "meaning", "doc", "description", "help") or ""
-            rows.append((str(name), "" if typ is None else str(typ), repr(default), str(meaning)))
-        return rows
-    sig = inspect.signature(env_mod.NonholonomicEnv.__init__)
-    comments = _field_comments(config.EnvConfig)
-    for name in kwargs:
-        p = sig.parameters.get(name)
-        typ = "" if p is None or p.annotation is p.empty else str(p.annotation)
-        default = "" if p is None or p.default is p.empty else repr(p.default)
-        meaning = comments.get(name) or _FALLBACK_MEANINGS.get(name, "")
-        rows.append((name, typ, default, meaning))
-    return rows
-
-
-# -- env pages --------------------------------------------------------------------------------
-def _docstring_section(text: str, title: str) -> str:
-    """The paragraph(s) of an RST docstring from ``title`` (the start of a line) to the next
-    paragraph that starts flush left with another heading-like word, or ''."""
-    lines = text.splitlines()
-    out: list[str] = []
-    on = False
-    for line in lines:
-        if line.startswith(title):
-            on = True
-        elif on and line and not line.startswith(" ") and out and out[-1] == "":
-            if re.match(r"^(\*\*\w|[A-Z][\w ]*(\(|$))", line) and not line.startswith(title):
-                break
-        if on:
-            out.append(line)
-    return "\n".join(out).strip()
-
-
-def env_page(env_id: str) -> str:
-    """The Markdown page of one registered id (the env is built with its defaults)."""
-    import gymnasium as gym
-
-    spec = gym.spec(env_id)
-    env = gym.make(env_id)
-    try:
-        u = env.unwrapped
-        task = u.task
-        env_cls = type(u)
-        obs_names = list(u.observation_names)
-        meas_names = list(getattr(u, "measurement_names", ()))
-        lines = [f"# `{env_id}`", ""]
-        doc = _md(_docstring(type(task)).split("\n\n")[0])
-        lines += [f"**Task** `{task.name}`: {doc}", ""]
-        lines += [
-            _table(
-                ["", ""],
-                [
-                    ["entry point", f"`{spec.entry_point}`"],
-                    ["vector entry point", f"`{spec.vector_entry_point}`"],
-                    ["plant", f"`{u.config.plant}`"],
-                    ["nominal robot", f"`{u.nominal_robot.name}`"],
-                    ["control period dt", f"{u.config.dt:g} s"],
-                    [
-                        "duration (truncation)",
-                        f"{u.config.duration:g} s = {u.config.max_steps} steps",
-                    ],
-                    ["action space", f"`{env.action_space}`"],
-                    ["observation space (`task`)", f"`{env.observation_space}`"],
-                ],
-            ),
-            "",
-            "```python",
-            "import gymnasium as gym",
-            "import nh_envs",
-            "",
-            f'env = gym.make("{env_id}")',
-            "```",
-            "",
-            "## Registered kwargs",
-            "",
-            "The values this id passes to the env (any of them can be overridden in `gym.make`):",
-            "",
-            _table(["kwarg", "value"], [[f"`{k}`", _code(v)] for k, v in spec.kwargs.items()]),
-            "## Action",
-            "",
-            f"`{env.action_space}`: the fraction of each wheel's nominal torque limit "
-            "`(τR, τL)/τ_max`. Out-of-range entries are clipped; a non-finite one raises "
-            "`ValueError` ([Reliability](../reliability.md)).",
-            "",
-            "## Observation",
-            "",
-            f'`observation="task"` (default), {len(obs_names)} float32 fields '
-            "(`env.unwrapped.observation_names`):",
-            "",
-            _table(["index", "name"], [[i, f"`{n}`"] for i, n in enumerate(obs_names)]),
-        ]
-        m_env = gym.make(env_id, observation="measurement")
-        try:
-            m_names = list(m_env.unwrapped.observation_names)
-            lines += [
-                f'`observation="measurement"` (for controllers), `{m_env.observation_space}`:',
-                "",
-                ", ".join(f"`{n}`" for n in m_names),
-                "",
-            ]
-        finally:
-            m_env.close()
-        if meas_names and meas_names != m_names:
-            lines += [
-                "`info['measurement_vector']` (in either mode): "
-                + ", ".join(f"`{n}`" for n in meas_names),
-                "",
-            ]
-        lines += [
-            "## Kwargs",
-            "",
-            "Every env kwarg (the defaults of `NonholonomicEnv`; this id's own values are above). "
-            "Any other kwarg goes to the reference's factory; an unknown one raises `TypeError` "
-            "naming it.",
-            "",
-            _table(
-                ["kwarg", "type", "default", "meaning"],
-                [
-                    [f"`{n}`", f"`{t}`" if t else "", f"`{d}`" if d else "", m]
-                    for n, t, d, m in env_kwarg_rows()
-                ],
-            ),
-            "## Reward",
-            "",
-        ]
-        w = task.weights
-        if dataclasses.is_dataclass(w):
-            lines += [
-                f"The shaped reward of the `{task.name}` task, with these weights "
-                "(`RewardWeights`; the formula is in the tasks module, below):",
-                "",
-                _table(
-                    ["weight", "value", "meaning"],
-                    [
-                        [
-                            f"`{f.name}`",
-                            getattr(w, f.name),
-                            _field_comments(type(w)).get(f.name, ""),
-                        ]
-                        for f in dataclasses.fields(w)
-                    ],
-                ),
-            ]
-        tasks_mod = sys.modules[type(task).__module__]
-        reward = _docstring_section(_docstring(tasks_mod), "Reward")
-        if reward:
-            lines += [_rst(reward), ""]
-        lines += [
-            "## Termination and truncation",
-            "",
-            f"* Truncated at `duration` = {u.config.duration:g} s ({u.config.max_steps} steps of "
-            f"{u.config.dt:g} s).",
-            f"* Terminated when the robot loses the reference: the task's distance is above "
-            f"`max_error` = {task.max_error:g} m.",
-        ]
-        if getattr(u, "collision_terminates", False):
-            lines.append("* Terminated on a collision (`info['collision']`).")
-        lines += [
-            "",
-            "## Failure contract",
-            "",
-            _rst(_docstring_section(_docstring(env_cls), "**Episode**")),
-            "",
-            "See [Reliability](../reliability.md) for the whole contract.",
-            "",
-        ]
-        return "\n".join(lines)
-    finally:
-        env.close()
-
-
-def env_index() -> str:
-    import gymnasium as gym
-
-    rows = []
-    for i in env_ids():
-        k = gym.spec(i).kwargs
-        rows.append(
-            [
-                f"[`{i}`](envs/{slug(i)}.md)",
-                k.get("task", ""),
-                k.get("plant", ""),
-                k.get("robot", ""),
-                k.get("reference", k.get("target", "")),
-            ]
-        )
-    return _table(["id", "task", "plant", "robot", "reference / target"], rows)
-
-
-def env_kwargs_table() -> str:
-    return _table(
-        ["kwarg", "type", "default", "meaning"],
-        [
-            [f"`{n}`", f"`{t}`" if t else "", f"`{d}`" if d else "", m]
-            for n, t, d, m in env_kwarg_rows()
-        ],
-    )
 
 
 # -- API pages --------------------------------------------------------------------------------
@@ -472,6 +152,42 @@ def _train_help() -> str:
     return buf.getvalue().rstrip()
 
 
+#: the committed leaderboard snapshot (docs/results/, written by make bench)
+LEADERBOARD_CSV = ROOT / "docs" / "results" / "leaderboard.csv"
+
+
+def best_rows(policy: str) -> list[str]:
+    """The scenarios of the committed leaderboard where ``policy`` ranks first (ties included),
+    read from ``docs/results/leaderboard.csv``; [] without a snapshot."""
+    import csv
+
+    if not LEADERBOARD_CSV.is_file():
+        return []
+    with LEADERBOARD_CSV.open(encoding="utf-8", newline="") as f:
+        rows = list(csv.DictReader(f))
+    best: dict[str, float] = {}
+    for r in rows:
+        if r.get("rank"):
+            best[r["scenario"]] = min(best.get(r["scenario"], math.inf), float(r["rank"]))
+    return [
+        r["scenario"]
+        for r in rows
+        if r["policy"] == policy and r.get("rank") and float(r["rank"]) == best[r["scenario"]]
+    ]
+
+
+def _shines(policy: str) -> list[str]:
+    rows = best_rows(policy)
+    if not rows:
+        return ["Best on no row of the committed leaderboard ([Results](results.md)).", ""]
+    return [
+        "Best on the rows of the committed leaderboard ([Results](results.md)): "
+        + ", ".join(f"`{r}`" for r in rows)
+        + ".",
+        "",
+    ]
+
+
 def baselines_page() -> str:
     """The registered baselines: class, tasks, observation and the gains with their defaults."""
     import baselines
@@ -488,6 +204,7 @@ def baselines_page() -> str:
             f"Tasks: {', '.join(f'`{t}`' for t in cls.tasks)}; observation: "
             f"`{cls.observation_mode}`.",
             "",
+            *_shines(name),
         ]
         gains = getattr(cls, "Gains", None)
         if gains is not None and dataclasses.is_dataclass(gains):
@@ -502,7 +219,8 @@ def baselines_page() -> str:
                     d = "required"
                 rows.append([f"`{f.name}`", f"`{d}`", comments.get(f.name, "")])
             out += [
-                f"Gains ({{py:class}}`{gains.__module__}.{gains.__qualname__}`):",
+                f"Gains ({{py:class}}`{gains.__module__}.{gains.__qualname__}`): "
+                + _md(_docstring(gains).split("\n\n")[0]),
                 "",
                 _table(["gain", "default", "meaning"], rows),
             ]
@@ -547,7 +265,7 @@ def agents_page() -> str:
     ]
     for name, path in load.shipped().items():
         card = json.loads((path / "card.json").read_text(encoding="utf-8"))
-        out += [f"### `{name}`", "", f"Made by: `{card.get('command', '')}`", ""]
+        out += [f"### `{name}`", "", f"Made by: `{card.get('command', '')}`", "", *_shines(name)]
         if card.get("residual"):
             out += [f"Residual on: `{json.dumps(card['residual'], sort_keys=True)}`", ""]
         final = card.get("final_eval") or {}
@@ -654,96 +372,6 @@ def generate(srcdir: Path | str) -> dict[str, list[str]]:
     _write(gen / "api_index.md", api_index())
     _write(gen / "more_pages.md", more_pages(src))
     return {"envs": ids, "api": mods}
-
-
-# -- docstrings that are not valid reStructuredText yet ---------------------------------------
-#: one object name per line: docstrings shown verbatim (a literal block) because they are not
-#: valid reStructuredText yet; any other invalid docstring fails the build
-DEBT_FILE = Path(__file__).resolve().parents[1] / "docstring_debt.txt"
-#: ``NH_DOCS_DEBT=write make docs`` rewrites DEBT_FILE from the build (after a module move)
-DEBT_ENV = "NH_DOCS_DEBT"
-_ROLE = re.compile(r":(?:\w+:)?\w+:`([^`]*)`")
-
-
-def rst_problems(text: str, env: Any = None) -> list[str]:
-    """The docutils warnings and errors of ``text`` parsed alone (Sphinx roles are replaced by
-    literals first: they are checked by Sphinx itself; ``env``: the Sphinx build environment,
-    which Sphinx's own directives need)."""
-    import docutils.core
-
-    text = _ROLE.sub(lambda m: "``" + m.group(1).replace("`", "") + "``", text)
-    stream = io.StringIO()
-    settings = {
-        "report_level": 2,
-        "halt_level": 5,
-        "warning_stream": stream,
-        "file_insertion_enabled": False,
-        "raw_enabled": False,
-    }
-    if env is not None:
-        settings["env"] = env
-    try:
-        doc = docutils.core.publish_doctree(text, settings_overrides=settings)
-    except Exception as exc:  # a Sphinx directive that needs a real document: Sphinx checks it
-        return [] if env is not None else [f"{type(exc).__name__}: {exc}"]
-    del doc
-    return re.findall(r"\((?:WARNING|ERROR|SEVERE)/\d\) (.*)", stream.getvalue())
-
-
-class DocstringDebt:
-    """``autodoc-process-docstring``: a docstring that is not valid reStructuredText is shown
-    verbatim; it fails the build (a warning) unless its object is listed in :data:`DEBT_FILE`."""
-
-    def __init__(self) -> None:
-        self.listed = set()
-        if DEBT_FILE.is_file():
-            lines = DEBT_FILE.read_text(encoding="utf-8").splitlines()
-            self.listed = {ln.strip() for ln in lines if ln.strip() and not ln.startswith("#")}
-        self.invalid: set[str] = set()
-        self.valid_listed: set[str] = set()
-        self.write = os.environ.get(DEBT_ENV) == "write"
-
-    def process(
-        self, app: Any, what: str, name: str, obj: Any, options: Any, lines: list[str]
-    ) -> None:
-        from sphinx.util import logging
-
-        owner = getattr(obj, "__module__", None)
-        if what != "module" and isinstance(owner, str) and not name.startswith(owner + "."):
-            return  # an imported member: autodoc skips it here, it is checked where it is defined
-        problems = rst_problems("\n".join(lines), app.env) if lines else []
-        if not problems:
-            if name in self.listed:
-                self.valid_listed.add(name)
-            return
-        self.invalid.add(name)
-        if name not in self.listed and not self.write:
-            logging.getLogger(__name__).warning(
-                "docstring of %s is not valid reStructuredText (%s): fix it, or list it in "
-                "docs/docstring_debt.txt",
-                name,
-                problems[0],
-            )
-        lines[:] = ["::", ""] + ["    " + ln for ln in lines] + [""]
-
-    def finished(self, app: Any, exc: Exception | None) -> None:
-        from sphinx.util import logging
-
-        if exc is not None:
-            return
-        if self.write:
-            DEBT_FILE.write_text(
-                "# docstrings shown verbatim: not valid reStructuredText yet (docs/_ext/"
-                "nh_docs_gen.py; NH_DOCS_DEBT=write make docs rewrites this list)\n"
-                + "".join(f"{n}\n" for n in sorted(self.invalid)),
-                encoding="utf-8",
-            )
-            return
-        log = logging.getLogger(__name__)
-        for name in sorted(self.valid_listed - self.invalid):
-            log.warning(
-                "docstring of %s is valid now: remove it from docs/docstring_debt.txt", name
-            )
 
 
 def setup(app: Any) -> dict[str, Any]:
