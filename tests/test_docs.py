@@ -175,6 +175,11 @@ class _Links(html.parser.HTMLParser):
             self.ids.add(d["id"])
 
 
+class _QuietHandler(SimpleHTTPRequestHandler):
+    def log_message(self, format, *args):  # noqa: A002  (the test reports what failed)
+        pass
+
+
 def _build(out: Path) -> None:
     from sphinx.cmd.build import build_main
 
@@ -186,8 +191,7 @@ def _build(out: Path) -> None:
 def test_site_builds_strictly_and_every_internal_link_answers(tmp_path):
     out = tmp_path / "html"
     _build(out)
-    handler = partial(SimpleHTTPRequestHandler, directory=str(out))
-    handler.log_message = lambda *a, **k: None  # type: ignore[method-assign]
+    handler = partial(_QuietHandler, directory=str(out))
     server = ThreadingHTTPServer(("127.0.0.1", 0), handler)
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
@@ -196,6 +200,7 @@ def test_site_builds_strictly_and_every_internal_link_answers(tmp_path):
         pages = {base + str(p.relative_to(out)) for p in out.rglob("*.html")}
         seen: dict[str, _Links] = {}
         todo = [base + "index.html", *sorted(pages)]
+        referrer: dict[str, str] = {}
         broken: list[str] = []
         anchors: list[tuple[str, str, str]] = []
         while todo:
@@ -208,7 +213,7 @@ def test_site_builds_strictly_and_every_internal_link_answers(tmp_path):
             except urllib.error.HTTPError as exc:
                 status, body = exc.code, b""
             if status != 200:
-                broken.append(f"{url} -> {status}")
+                broken.append(f"{url} -> {status} (linked from {referrer.get(url)})")
                 seen[url] = _Links()
                 continue
             parser = _Links()
@@ -224,6 +229,7 @@ def test_site_builds_strictly_and_every_internal_link_answers(tmp_path):
                     page += "index.html"
                 if frag and page.endswith(".html"):
                     anchors.append((url, page, frag))
+                referrer.setdefault(page, url)
                 todo.append(page)
         assert not broken, broken
         missing = [f"{src} -> {p}#{f}" for src, p, f in anchors if f not in seen[p].ids]

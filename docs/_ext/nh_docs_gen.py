@@ -331,6 +331,45 @@ def more_pages(src: Path) -> str:
     return "```{toctree}\n:caption: More pages\n:maxdepth: 1\n\n" + "\n".join(others) + "\n```\n"
 
 
+def references_figure(path: Path, duration: float | None = None) -> list[str]:
+    """A figure of every built-in reference (the registry, default parameters, from 0 to
+    ``duration`` s, by default ``nh_envs/Tracking-v0``'s) written to ``path``; returns the names
+    drawn."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import gymnasium as gym
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    registry = _import_first("nh_envs.sim.references.registry", "nh_envs.references.registry")
+    if duration is None:
+        duration = float(gym.spec("nh_envs/Tracking-v0").kwargs.get("duration", 20.0))
+    names = list(registry.REFERENCES)
+    cols = 4
+    rows = -(-len(names) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3 * cols, 3 * rows), squeeze=False)
+    t = np.linspace(0.0, duration, 1001)
+    for ax, name in zip(axes.flat, names, strict=False):
+        x, y = registry.make_reference(name).position(t, np)
+        ax.plot(x, y, lw=1.5)
+        ax.plot(x[:1], y[:1], "o", ms=4)
+        ax.set_title(f"{name}", fontsize=10)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[len(names) :]:
+        ax.axis("off")
+    fig.suptitle(f"Built-in references, default parameters, t = 0-{duration:g} s (dot: start)")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
+    plt.close(fig)
+    if not path.is_file() or path.read_bytes() != buf.getvalue():
+        path.write_bytes(buf.getvalue())
+    return names
+
+
 # -- driver -----------------------------------------------------------------------------------
 def _write(path: Path, text: str) -> None:
     """Write only on change (Sphinx then rebuilds only what changed)."""
@@ -371,6 +410,7 @@ def generate(srcdir: Path | str) -> dict[str, list[str]]:
     _write(gen / "validation.md", validation_doc())
     _write(gen / "api_index.md", api_index())
     _write(gen / "more_pages.md", more_pages(src))
+    references_figure(gen / "references.png")
     return {"envs": ids, "api": mods}
 
 
