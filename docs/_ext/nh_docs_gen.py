@@ -414,6 +414,18 @@ def generate(srcdir: Path | str) -> dict[str, list[str]]:
     return {"envs": ids, "api": mods}
 
 
+def _follow_into_own_modules_only(app: Any, modname: str, fullname: str) -> str | None:
+    """``viewcode-follow-imported``: the module whose source an object's "[source]" link shows,
+    never one outside :data:`API_PACKAGES` (an attribute whose value is a builtin type would
+    otherwise list ``builtins`` in the source index, a page viewcode cannot write)."""
+    from sphinx.ext.viewcode import _get_full_modname
+
+    real = _get_full_modname(modname, fullname)
+    if real and real.split(".")[0] in API_PACKAGES:
+        return real
+    return modname
+
+
 def setup(app: Any) -> dict[str, Any]:
     """The Sphinx extension: generate the pages before Sphinx reads the sources, and check the
     docstrings autodoc renders."""
@@ -421,6 +433,7 @@ def setup(app: Any) -> dict[str, Any]:
     debt = DocstringDebt()
     app.connect("autodoc-process-docstring", debt.process, priority=600)  # after napoleon
     app.connect("build-finished", debt.finished)
+    app.connect("viewcode-follow-imported", _follow_into_own_modules_only)
     return {"parallel_read_safe": False, "parallel_write_safe": True}
 
 
