@@ -188,6 +188,7 @@ def _build(out: Path) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.filterwarnings("ignore::DeprecationWarning", "ignore::PendingDeprecationWarning")
 def test_site_builds_strictly_and_every_internal_link_answers(tmp_path):
     out = tmp_path / "html"
     _build(out)
