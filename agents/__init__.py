@@ -13,6 +13,8 @@ and :mod:`agents.wrappers` (residual actions, observation features, the SB3 vect
   the algorithms :mod:`agents.training.algorithms`
 * ``agents.load(path_or_name)`` -> :class:`agents.files.load.AgentPolicy` (SB3's ``predict``,
   ``observation_mode = "task"``, ``tasks``, ``wrap_env`` for residual agents)
+* ``agents.load(name, seed=k)``: training seed ``k`` of a shipped agent; ``agents.seeds(name)``
+  -> ``{seed: directory}`` of the seeds it ships (``agents/pretrained/<name>/seeds/<k>/``)
 * ``agents.shipped()`` -> ``{name: directory}`` of the agents under ``agents/pretrained/``
 * ``agents.ResidualWrapper(env, baseline="backstepping", scale=0.3)``
   (:mod:`agents.wrappers.residual`)
@@ -29,10 +31,11 @@ import sys
 from typing import Any
 
 from . import _compat
-from .files.load import AgentLoadError, AgentPolicy, load, shipped
+from .files.load import AgentLoadError, AgentPolicy, load, seeds, shipped
 
 __all__ = [
     "load",
+    "seeds",
     "shipped",
     "train",
     "TrainArgs",

@@ -41,7 +41,18 @@ def _groups() -> list[tuple[str, bool, list[Any], str]]:
                 )
             out.append((p.group, True, entries, ""))
         else:
-            out.append((p.group, False, p.names(), ""))
+            counts = p.hook("training_seeds")  # optional: {name: training seeds shipped}
+            if counts is None:
+                out.append((p.group, False, p.names(), ""))
+            else:
+                out.append(
+                    (
+                        p.group,
+                        False,
+                        [{"name": n, "training_seeds": len(counts(n))} for n in p.names()],
+                        "",
+                    )
+                )
     return out
 
 
@@ -50,7 +61,12 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from ..suites import SUITES
 
     groups = _groups()
-    suites = {name: len(fn()) for name, fn in sorted(SUITES.items())}
+    suites: dict[str, Any] = {}
+    for name, fn in sorted(SUITES.items()):
+        try:
+            suites[name] = len(fn())
+        except ImportError as exc:  # a data-file suite without PyYAML
+            suites[name] = f"unavailable: {exc}"
     if args.json:
         doc: dict[str, Any] = {"env_ids": sorted(ENV_IDS)}
         for group, _, entries, note in groups:
@@ -72,9 +88,13 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
                     f"  {b['name']:24s} tasks={','.join(b['tasks'])}  "
                     f"observation={b['observation_mode']}"
                 )
+            elif isinstance(b, dict):
+                k = b["training_seeds"]
+                seeds = f"{k} training seeds" if k else "1 training seed (the median)"
+                print(f"  {b['name']:24s} {seeds}")
             else:
                 print(f"  {b}")
     print("suites:")
     for suite, count in suites.items():
-        print(f"  {suite:24s} {count} scenarios")
+        print(f"  {suite:24s} {count}{' scenarios' if isinstance(count, int) else ''}")
     return 0
