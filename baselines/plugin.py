@@ -3,6 +3,9 @@
 ``nh-envs list``, ``eval`` and ``bench`` find the baselines through :data:`plugin` (declared in
 pyproject.toml); :class:`BaselineFactory` is the picklable recipe the evaluator runs: it builds
 ``make_baseline(name, env, **gains)`` for every episode, from the env's nominal robot and dt.
+The plugin also loads a tuned gains file given as a path (``load``) and tells ``nh-envs tune``
+each law's search space (:mod:`baselines.tuned`); a baseline whose optional engine is missing
+(the MPCs without CasADi) is listed with its install hint (``BaselineFactory.unavailable``).
 """
 
 from __future__ import annotations
@@ -10,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from . import tuned
 from .base import BASELINES, make_baseline
 
 __all__ = ["BaselineFactory", "BaselinesPlugin", "plugin"]
@@ -36,6 +40,12 @@ class BaselineFactory:
     def source(self) -> str:
         return self.name
 
+    @property
+    def unavailable(self) -> str:
+        """Why the baseline cannot be built here (its install hint), or ``""``."""
+        check = getattr(BASELINES[self.name], "availability", None)
+        return "" if check is None else check()[1]
+
     def build(self, env: Any) -> Any:
         return make_baseline(self.name, env, **dict(self.gains))
 
@@ -50,6 +60,21 @@ class BaselinesPlugin:
 
     def get(self, name: str, **gains: Any) -> BaselineFactory:
         return BaselineFactory(name, tuple(sorted(gains.items())))
+
+    def load(self, path: str, trust_pickle: bool = False) -> tuned.TunedFactory | None:
+        """A tuned gains file (``nh-envs tune``'s ``<name>.json``) as the policy
+        ``<name>_tuned``, or ``None`` for any other path."""
+        return tuned.load_gains_file(path)
+
+    # -- nh-envs tune ------------------------------------------------------------------------
+    def search_space(self, name: str) -> dict[str, tuple[float, float]]:
+        return tuned.search_space(name)
+
+    def gains_defaults(self, name: str) -> dict[str, Any]:
+        return tuned.gains_defaults(name)
+
+    def check_space(self, name: str, space: dict[str, tuple[float, float]]) -> None:
+        tuned.check_space(name, space)
 
 
 plugin = BaselinesPlugin()

@@ -37,6 +37,7 @@ def _groups() -> list[tuple[str, bool, list[Any], str]]:
                         "name": n,
                         "tasks": list(f.tasks or ()),
                         "observation_mode": f.observation_mode,
+                        "unavailable": str(getattr(f, "unavailable", "") or ""),
                     }
                 )
             out.append((p.group, True, entries, ""))
@@ -68,9 +69,10 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
             print(f"  (none{': ' + note if note else ''})")
         for b in entries:
             if details:
+                hint = f"  (unavailable: {b['unavailable']})" if b["unavailable"] else ""
                 print(
                     f"  {b['name']:24s} tasks={','.join(b['tasks'])}  "
-                    f"observation={b['observation_mode']}"
+                    f"observation={b['observation_mode']}{hint}"
                 )
             else:
                 print(f"  {b}")
