@@ -68,6 +68,8 @@ SEARCH_SPACES: dict[str, dict[str, tuple[float, float]]] = {
 
 def search_space(name: str) -> dict[str, tuple[float, float]]:
     """The search ranges of the law ``name`` (a ``ValueError`` naming the tunable laws)."""
+    if name not in BASELINES:
+        raise ValueError(f"unknown policy {name!r}; tunable: {sorted(SEARCH_SPACES)}")
     if name not in SEARCH_SPACES:
         raise ValueError(f"policy {name!r} has no search space; tunable: {sorted(SEARCH_SPACES)}")
     return dict(SEARCH_SPACES[name])

@@ -7,6 +7,8 @@
 * ``nh-envs bench --suite default --policies all --out results/ [--overwrite]``: the
   leaderboard (CSV, Markdown, PNG plots, run.json).
 * ``nh-envs play --policy ... --env ... [--video out.gif|out.mp4]``: render one episode.
+* ``nh-envs tune --policy NAME --budget-cpu-min M --out DIR``: a baseline's gains, Optuna TPE on
+  the tuning seeds (needs ``pip install 'nh-envs[tune]'``).
 * ``nh-envs train ...``: the agents package's trainer (needs ``pip install 'nh-envs[rl]'``).
 
 One module per command (``cmd_list`` ... ``cmd_train``). Every failure prints one ``error: ...``

@@ -61,6 +61,8 @@ _EXTRAS = {
     "imageio_ffmpeg": "render",
     "matplotlib": "plots",
     "PIL": "plots",
+    "casadi": "mpc",
+    "optuna": "tune",
 }
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from . import cmd_bench, cmd_eval, cmd_export, cmd_list, cmd_play, cmd_sweep, cmd_train
+from . import cmd_bench, cmd_eval, cmd_export, cmd_list, cmd_play, cmd_sweep, cmd_train, cmd_tune
 from .arguments import ArgumentParser
 from .errors import EPILOG
 
@@ -18,6 +18,7 @@ COMMANDS = {
     "play": cmd_play,
     "export": cmd_export,
     "sweep": cmd_sweep,  # Ray Tune, through the agents package (nh-envs[rl,ray])
+    "tune": cmd_tune,  # a baseline's gains, Optuna TPE (nh-envs[tune])
 }
 #: every parser's help ends in the exit statuses (EPILOG), its lines kept
 _FORMAT = argparse.RawDescriptionHelpFormatter
@@ -30,7 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=_FORMAT,
     )
-    sub = p.add_subparsers(dest="command", metavar="{list,eval,bench,play,export,sweep,train}")
+    sub = p.add_subparsers(dest="command", metavar="{list,eval,bench,play,export,sweep,tune,train}")
     sub.required = True
     for name, mod in COMMANDS.items():
         sp = sub.add_parser(
