@@ -92,8 +92,8 @@ class NMPCGains:
     q_heading: float = 1e2  # q_θ, heading weight [1/rad²]
     q_v: float = 10.0  # q_v, forward-speed weight [s²/m²]
     q_w: float = 1.0  # q_ω, yaw-rate weight [s²/rad²]
-    r_tau: float = 1e-2  # r_τ, torque deviation from the feed-forward [1/(N m)²]
-    r_rate: float = 1e-1  # r_Δ, torque change between intervals [1/(N m)²]
+    r_tau: float = 1e-2  # r_τ, torque deviation from the feed-forward, per τ_max² [-]
+    r_rate: float = 1e-1  # r_Δ, torque change between intervals, per τ_max² [-]
     terminal: float = 10.0  # multiplier of the last state stage [-]
     solver: str = "ipopt"  # the NLP solver (CasADi's IPOPT, warm-started)
     max_iter: int = 100  # solver iterations per control step (not converged: a failure)
@@ -223,6 +223,10 @@ class NMPC(Baseline):
         ns = 5 * (pr.n + 1)
         if st["has_plan"][i]:
             w0 = self._shifted(st["w"][i])
+            # the measured θ is wrapped to (−π, π]: move the planned headings by the multiple of
+            # 2π nearest to it, or the warm start would ask for a full turn at each wrap
+            turns = np.round((w0[2] - s[2]) / (2.0 * math.pi))
+            w0[2:ns:5] -= turns * 2.0 * math.pi
         else:  # a cold start: the state held, the torques at zero
             w0 = np.zeros(pr.n_w)
             w0[:ns] = np.tile(s, pr.n + 1)

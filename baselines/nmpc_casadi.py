@@ -21,7 +21,7 @@ Computation, and Design*, 2nd ed., 2017, §1.2 and §8.5 (multiple shooting)), o
 
     min  Σ_{k=1..N} w_k [ q_p ‖p_k − p_r,k‖² + 2 q_θ (1 − cos(θ_k − θ_r,k))
                            + q_v (v_k − v_r,k)² + q_ω (ω_k − ω_r,k)² ]
-         + Σ_{k=0..N−1} w_k r_τ ‖τ_k − τ_ff,k‖²  +  r_Δ ‖τ_k − τ_{k−1}‖²
+         + Σ_{k=0..N−1} w_k r_τ ‖(τ_k − τ_ff,k)/τ_max‖²  +  r_Δ ‖(τ_k − τ_{k−1})/τ_max‖²
     s.t. s_0 = ŝ,   s_{k+1} = RK4_{h_k}(s_k, τ_k + d̂)          (multiple shooting)
          −τ_max ≤ τ_k ≤ τ_max
 
@@ -111,6 +111,7 @@ class MPCProblem:
         tol: float,
     ) -> None:
         q_p, q_th, q_v, q_w, r_tau, r_rate, terminal = weights
+        lim = float(robot.torque_limit)  # torques enter the cost relative to the limit
         n = len(grid)
         self.grid, self.n = grid, n
         self.times = tuple(sum(grid[:k]) for k in range(n + 1))
@@ -145,14 +146,13 @@ class MPCProblem:
                 + q_v * (e[3] - vr1) ** 2
                 + q_w * (e[4] - wr1) ** 2
             )
-            cost += wk * r_tau * ca.sumsqr(U[:, k] - ca.vertcat(*ff))
-            cost += r_rate * ca.sumsqr(U[:, k] - prev)
+            cost += wk * r_tau * ca.sumsqr((U[:, k] - ca.vertcat(*ff)) / lim)
+            cost += r_rate * ca.sumsqr((U[:, k] - prev) / lim)
             prev = U[:, k]
         self.n_w = N_STATE * (n + 1) + 2 * n
         self.n_g = N_STATE * (n + 1)
         nlp = {"x": ca.vertcat(ca.vec(S), ca.vec(U)), "p": P, "f": cost, "g": ca.vertcat(*g)}
         self.solver = ca.nlpsol("nmpc", solver, nlp, _options(solver, max_iter, tol))
-        lim = float(robot.torque_limit)
         self.lbx = [-math.inf] * (N_STATE * (n + 1)) + [-lim] * (2 * n)
         self.ubx = [math.inf] * (N_STATE * (n + 1)) + [lim] * (2 * n)
 

@@ -38,7 +38,15 @@ THRESHOLDS: dict[str, float] = {
     "kinematic_pvt": 0.6,
     # measured 5.0e-3 m (the network keeps learning the varying M̄ ν̇_c along the lemniscate)
     "nn_backstepping": 1.5e-2,
+    # measured 3.1e-6 m at seed 0 (the nominal model is the plant's); a 30x margin
+    "nmpc": 1e-4,
+    "nmpc_offset_free": 1e-4,
 }
+
+
+def _threshold(name: str) -> float:
+    """A tuned law (``<law>_tuned``, baselines/tuned/) is held to its law's bound."""
+    return THRESHOLDS.get(name, THRESHOLDS.get(getattr(BASELINES[name], "tuned_from", ""), 0.0))
 
 TRACKING_ID = "nh_envs/Tracking-v0"
 TRACKING_KW = {"robot": "fierro_lewis", "observation": "measurement"}
@@ -64,7 +72,7 @@ def test_tracking_baseline_completes_a_lemniscate(name, n_envs):
     cls = BASELINES[name]
     if "tracking" not in cls.tasks:
         pytest.skip(f"{name} does not run the tracking task (tasks={cls.tasks})")
-    assert name in THRESHOLDS, f"add a THRESHOLDS row for the tracking baseline {name!r}"
+    assert _threshold(name) > 0, f"add a THRESHOLDS row for the tracking baseline {name!r}"
     if n_envs == 1:
         env = _tracking_env()
         env.reset(seed=0)  # seeds the env; evaluate_policy's reset continues its generator
@@ -92,7 +100,7 @@ def test_tracking_baseline_completes_a_lemniscate(name, n_envs):
     for i, e in errors.items():
         worst = max(e[len(e) // 2 :])
         assert np.isfinite(worst)
-        assert worst < THRESHOLDS[name], f"{name} env {i}: {worst:.3g} m"
+        assert worst < _threshold(name), f"{name} env {i}: {worst:.3g} m"
     assert all(np.isfinite(rewards))
 
 
