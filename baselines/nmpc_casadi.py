@@ -120,7 +120,7 @@ class MPCProblem:
         P = ca.SX.sym("P", N_STATE + N_REF + 4)
         s0, ref, u_prev, dist = P[:5], P[5:13], P[13:15], P[15:17]
         g = [S[:, 0] - s0]
-        cost = 0
+        cost: Any = 0
         rs = (ref[0], ref[1], ref[2], 0.0)  # reference pose and its time
         rate = tuple(ref[i] for i in range(3, 8))
         prev = u_prev
@@ -151,7 +151,12 @@ class MPCProblem:
             prev = U[:, k]
         self.n_w = N_STATE * (n + 1) + 2 * n
         self.n_g = N_STATE * (n + 1)
-        nlp = {"x": ca.vertcat(ca.vec(S), ca.vec(U)), "p": P, "f": cost, "g": ca.vertcat(*g)}
+        nlp: dict[str, Any] = {
+            "x": ca.vertcat(ca.vec(S), ca.vec(U)),
+            "p": P,
+            "f": cost,
+            "g": ca.vertcat(*g),
+        }
         self.solver = ca.nlpsol("nmpc", solver, nlp, _options(solver, max_iter, tol))
         self.lbx = [-math.inf] * (N_STATE * (n + 1)) + [-lim] * (2 * n)
         self.ubx = [math.inf] * (N_STATE * (n + 1)) + [lim] * (2 * n)
