@@ -196,6 +196,11 @@ def _options(solver: str, max_iter: int, tol: float) -> dict[str, Any]:
             "ipopt.max_iter": max_iter,
             "ipopt.tol": tol,
             "ipopt.warm_start_init_point": "yes",
+            # a warm start is near the optimum: start the barrier small and do not push the
+            # iterate off the (torque) bounds (fewer iterations per step, the same solution)
+            "ipopt.mu_init": 1e-5,
+            "ipopt.warm_start_bound_push": 1e-9,
+            "ipopt.warm_start_mult_bound_push": 1e-9,
             "error_on_fail": False,
         }
     raise ValueError(f"unknown NLP solver {solver!r}")
