@@ -48,6 +48,7 @@ def _threshold(name: str) -> float:
     """A tuned law (``<law>_tuned``, baselines/tuned/) is held to its law's bound."""
     return THRESHOLDS.get(name, THRESHOLDS.get(getattr(BASELINES[name], "tuned_from", ""), 0.0))
 
+
 TRACKING_ID = "nh_envs/Tracking-v0"
 TRACKING_KW = {"robot": "fierro_lewis", "observation": "measurement"}
 
