@@ -114,7 +114,7 @@ def test_every_env_kwarg_has_type_default_and_meaning():
 
 def test_every_baseline_agent_and_subcommand_has_its_place(generated):
     import baselines
-    from agents.load import shipped
+    from agents.files.load import shipped
     from nh_envs.bench.cli.parser import build_parser
 
     out, _ = generated

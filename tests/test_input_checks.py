@@ -96,7 +96,7 @@ def test_a_card_of_an_unknown_task_is_refused_on_load(tmp_path):
     import shutil
 
     import agents
-    from agents.load import AgentLoadError, load
+    from agents.files.load import AgentLoadError, load
 
     d = tmp_path / "agent"
     shutil.copytree(agents.shipped()["ppo_tracking"], d)

@@ -9,6 +9,8 @@
 * ``nh-envs compare RUN SNAPSHOT [--rtol R] [--atol A]``: two bench outputs cell by cell
   (exit 0 within tolerance, 1 not; docs/reproducibility.md).
 * ``nh-envs play --policy ... --env ... [--video out.gif|out.mp4]``: render one episode.
+* ``nh-envs tune --policy NAME --budget-cpu-min M --out DIR``: a baseline's gains, Optuna TPE on
+  the tuning seeds (needs ``pip install 'nh-envs[tune]'``).
 * ``nh-envs train ...``: the agents package's trainer (needs ``pip install 'nh-envs[rl]'``).
 
 One module per command (``cmd_list`` ... ``cmd_train``). Every failure prints one ``error: ...``

@@ -13,6 +13,7 @@ from . import (
     cmd_play,
     cmd_sweep,
     cmd_train,
+    cmd_tune,
 )
 from .arguments import ArgumentParser
 from .errors import EPILOG
@@ -28,6 +29,7 @@ COMMANDS = {
     "play": cmd_play,
     "export": cmd_export,
     "sweep": cmd_sweep,  # Ray Tune, through the agents package (nh-envs[rl,ray])
+    "tune": cmd_tune,  # a baseline's gains, Optuna TPE (nh-envs[tune])
 }
 #: every parser's help ends in the exit statuses (EPILOG), its lines kept
 _FORMAT = argparse.RawDescriptionHelpFormatter
@@ -41,7 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=_FORMAT,
     )
     sub = p.add_subparsers(
-        dest="command", metavar="{list,eval,bench,compare,play,export,sweep,train}"
+        dest="command", metavar="{list,eval,bench,compare,play,export,sweep,tune,train}"
     )
     sub.required = True
     for name, mod in COMMANDS.items():
