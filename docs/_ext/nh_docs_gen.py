@@ -331,6 +331,19 @@ def more_pages(src: Path) -> str:
     return "```{toctree}\n:caption: More pages\n:maxdepth: 1\n\n" + "\n".join(others) + "\n```\n"
 
 
+def _save_png(fig: Any, path: Path) -> None:
+    """Write a matplotlib figure to ``path`` as PNG, only on change (no timestamp metadata, so
+    an unchanged figure leaves the file, and Sphinx's rebuild, alone); closes the figure."""
+    import matplotlib.pyplot as plt
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
+    plt.close(fig)
+    if not path.is_file() or path.read_bytes() != buf.getvalue():
+        path.write_bytes(buf.getvalue())
+
+
 def references_figure(path: Path, duration: float | None = None) -> list[str]:
     """A figure of every built-in reference (the registry, default parameters, from 0 to
     ``duration`` s, by default ``nh_envs/Tracking-v0``'s) written to ``path``; returns the names
@@ -361,13 +374,62 @@ def references_figure(path: Path, duration: float | None = None) -> list[str]:
         ax.axis("off")
     fig.suptitle(f"Built-in references, default parameters, t = 0-{duration:g} s (dot: start)")
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
-    plt.close(fig)
-    if not path.is_file() or path.read_bytes() != buf.getvalue():
-        path.write_bytes(buf.getvalue())
+    _save_png(fig, path)
     return names
+
+
+def frames_figure(path: Path, robot: str = "fierro_lewis") -> None:
+    """The frame conventions of docs/models.md ("Conventions") drawn to scale for a preset (its
+    half track ``b``, wheel radius ``r`` and centre-of-mass offset ``a``), written to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from matplotlib.patches import Arc, Polygon
+
+    params = _import_first("nh_envs.params")
+    p = params.get_robot(robot)
+    b, r, a = p.half_track, p.wheel_radius, p.com_offset
+    x0, y0, th = 1.2 * b, 0.9 * b, 0.5  # an arbitrary pose (x, y, theta) of P0
+    c, s = math.cos(th), math.sin(th)
+
+    def world(u: float, w: float) -> tuple[float, float]:  # body (u, w) at P0 -> world (x, y)
+        return x0 + c * u - s * w, y0 + s * u + c * w
+
+    fig, ax = plt.subplots(figsize=(6.4, 5.2))
+    kw = {"head_width": 0.04 * b, "length_includes_head": True}
+    for dx, dy, name in ((1, 0, "x"), (0, 1, "y")):  # world frame
+        ax.arrow(0, 0, 0.6 * b * dx, 0.6 * b * dy, color="0.4", **kw)
+        ax.annotate(name, (0.66 * b * dx, 0.66 * b * dy), color="0.4", ha="center", va="center")
+    for side, w in (("right wheel (0, -b)", -b), ("left wheel (0, +b)", b)):
+        corners = [world(du, w + dw) for du in (-r, r) for dw in (-0.05 * b, 0.05 * b)]
+        ax.add_patch(Polygon(np.array(corners)[[0, 1, 3, 2]], closed=True, color="k"))
+        tx, ty = world(0.0, w + np.sign(w) * 0.18 * b)
+        ax.annotate(side, (tx, ty), ha="center", va="center", fontsize=8)
+    ax.plot(*zip(world(0, -b), world(0, b), strict=True), color="0.6", lw=0.8)  # the axle
+    for du, dw, name in ((b, 0, "u"), (0, 0.6 * b, "w")):  # body frame at P0
+        (ex, ey) = world(du, dw)
+        ax.arrow(x0, y0, ex - x0, ey - y0, color="C0", width=0.008 * b, **kw)
+        ax.annotate(
+            name, world(1.05 * du + 0.08 * b, 1.05 * dw + 0.08 * b), color="C0", ha="center"
+        )
+    ax.plot([x0, x0 + 0.7 * b], [y0, y0], color="0.6", ls="--", lw=0.8)
+    ax.add_patch(Arc((x0, y0), 0.9 * b, 0.9 * b, theta1=0, theta2=math.degrees(th), color="C2"))
+    ax.annotate("θ", (x0 + 0.5 * b * math.cos(th / 2), y0 + 0.5 * b * math.sin(th / 2)), color="C2")
+    ax.plot([x0], [y0], "o", color="C0")
+    ax.annotate("P0 (x, y)", world(-0.08 * b, -0.12 * b), ha="right", va="top", color="C0")
+    if a > 0:
+        ax.plot(*world(a, 0), "x", color="C3", ms=8, mew=2)
+        ax.annotate(f"G, a = {a:g} m ahead", world(a, -0.25 * b), color="C3", va="top", fontsize=8)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"Frames of the {robot} preset (b = {b:g} m, r = {r:g} m), θ = {th:g} rad")
+    ax.autoscale_view()
+    ax.margins(0.08)
+    fig.tight_layout()
+    _save_png(fig, path)
 
 
 # -- driver -----------------------------------------------------------------------------------
@@ -411,6 +473,7 @@ def generate(srcdir: Path | str) -> dict[str, list[str]]:
     _write(gen / "api_index.md", api_index())
     _write(gen / "more_pages.md", more_pages(src))
     references_figure(gen / "references.png")
+    frames_figure(gen / "frames.png")
     return {"envs": ids, "api": mods}
 
 
