@@ -16,7 +16,7 @@ OUT=${1:-results-dispatch}
 shift || true
 [[ ${1:-} == "--" ]] && shift
 BENCH_ARGS=("$@")
-[[ ${#BENCH_ARGS[@]} -eq 0 ]] && BENCH_ARGS=(--suite default --policies all)
+[[ ${#BENCH_ARGS[@]} -eq 0 ]] && BENCH_ARGS=(--suite test --policies all)
 NH_ENVS=${NH_ENVS:-.venv/bin/nh-envs}
 PY=${PY:-.venv/bin/python}
 

@@ -8,7 +8,7 @@ command and size of the run (``run.json``), the IQM score per group with its int
 probability of improvement over the best classical policy per group (``aggregate.md``), the
 mean ranks (``leaderboard.md``, ranks under the protocol's resolution), the three
 interval-estimate plots, and the per-scenario table folded away. The block between
-``<!-- fairness:begin -->`` and ``<!-- fairness:end -->`` (README and docs/benchmarks.md)
+``<!-- fairness:begin -->`` and ``<!-- fairness:end -->`` (docs/benchmarks.md; the README links it)
 becomes the fairness table of the run's policies (:mod:`nh_envs.bench.fairness`). Nothing
 outside the markers is touched; every number comes from the folder's files.
 """
@@ -24,6 +24,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 BENCH = ("<!-- bench:begin -->", "<!-- bench:end -->")
 FAIR = ("<!-- fairness:begin -->", "<!-- fairness:end -->")
+#: the groups of the README's score table (every group: aggregate.md)
+README_GROUPS = ("all", "perturbed", "slip", "payload", "disturbance", "actuation")
 PLOTS = ("iqm_scores.png", "performance_profile.png", "score_heatmap.png")
 
 
@@ -52,9 +54,10 @@ def bench_block(folder: Path, rel: str) -> str:
         f"[`{rel}/aggregate.md`]({rel}/aggregate.md); the rules in "
         "[docs/benchmarks.md](docs/benchmarks.md#the-protocol).",
         "",
-        "IQM normalized score per group (95 % stratified-bootstrap interval; (n) scenarios):",
+        "IQM normalized score per group (95 % stratified-bootstrap interval; (n) scenarios; "
+        "the other groups in aggregate.md):",
         "",
-        _section(agg, "IQM score per group").split("\n\n", 1)[-1],
+        _columns(_section(agg, "IQM score per group").split("\n\n", 1)[-1], README_GROUPS),
         "",
     ]
     try:
@@ -77,13 +80,18 @@ def bench_block(folder: Path, rel: str) -> str:
     lines += [f"![{p}]({rel}/plots/{p})" for p in PLOTS if (folder / "plots" / p).is_file()]
     lines += [
         "",
-        "<details><summary><code>rmse_pos_ss</code> per scenario (IQM over every run)</summary>",
-        "",
-        _section(lb, "`rmse_pos_ss` [m] per scenario"),
-        "",
-        "</details>",
+        f"`rmse_pos_ss` per scenario (IQM over every run), every metric and every group: "
+        f"[`{rel}/leaderboard.md`]({rel}/leaderboard.md), [`{rel}/aggregate.md`]"
+        f"({rel}/aggregate.md).",
     ]
     return "\n".join(lines)
+
+
+def _columns(table: str, keep: tuple[str, ...]) -> str:
+    """A Markdown table cut to its first column and the columns named ``keep``."""
+    rows = [[c.strip() for c in line.strip().strip("|").split("|")] for line in table.splitlines()]
+    idx = [0] + [rows[0].index(k) for k in keep if k in rows[0]]
+    return "\n".join("| " + " | ".join(r[i] for i in idx) + " |" for r in rows)
 
 
 def fairness_block(folder: Path) -> str:
@@ -116,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     fair = fairness_block(a.results)
     changed = []
     for path, blocks in (
-        (ROOT / "README.md", [(BENCH, bench_block(a.results, rel)), (FAIR, fair)]),
+        (ROOT / "README.md", [(BENCH, bench_block(a.results, rel))]),  # a landing page: links the fairness table
         (ROOT / "docs" / "benchmarks.md", [(FAIR, fair)]),
     ):
         old = path.read_text(encoding="utf-8")

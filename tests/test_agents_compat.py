@@ -25,7 +25,8 @@ def test_agents_top_holds_at_most_eight_modules():
 
 def test_public_api_unchanged():
     public = "load shipped train TrainArgs ResidualWrapper NativeVecEnv AgentPolicy AgentLoadError"
-    assert sorted(agents.__all__) == sorted(public.split())  # the API before the split
+    # the API before the split, plus seeds() (a shipped agent's training seeds, the protocol's)
+    assert sorted(agents.__all__) == sorted([*public.split(), "seeds"])
     assert callable(agents.load) and callable(agents.shipped) and callable(agents.train)
     assert agents.ResidualWrapper.__module__ == "agents.wrappers.residual"
     assert agents.TrainArgs.__module__ == "agents.training.config"

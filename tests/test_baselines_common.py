@@ -6,6 +6,8 @@ A new tracking baseline must add its row to :data:`THRESHOLDS` (the test fails o
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -126,8 +128,14 @@ def test_make_baseline_unknown_name_and_gain():
 def test_gains_are_real_numbers(name, bad):
     """A gain that is not a real number is refused when the gains are built, naming the field."""
     gains = BASELINES[name].Gains
-    with pytest.raises(InvalidTypeError, match=rf"{gains.__name__}\.k1 must be a real number"):
-        gains(k1=bad)
+    # k1 where the law has it (the Kanayama family), else the first real-valued gain (nmpc: T)
+    field = next(
+        f.name
+        for f in dataclasses.fields(gains)
+        if f.name == "k1" or (f.type in ("float", float) and "k1" not in gains.__dataclass_fields__)
+    )
+    with pytest.raises(InvalidTypeError, match=rf"{gains.__name__}\.{field} must be a real number"):
+        gains(**{field: bad})
 
 
 def test_make_baseline_refuses_a_non_real_gain_at_construction():
@@ -143,7 +151,14 @@ def test_make_baseline_refuses_a_non_real_gain_at_construction():
 def test_kanayama_gains_are_shared():
     """Every law built on Kanayama's takes ``k1, k2, k3`` from one base, with the paper's
     defaults (Fierro & Lewis (1997), §5.2)."""
-    on_kanayama = [n for n, c in BASELINES.items() if issubclass(c.Gains, KanayamaGains)]
+    on_kanayama = [
+        n
+        for n, c in BASELINES.items()
+        if issubclass(c.Gains, KanayamaGains) and not n.endswith("_tuned")
+    ]
+    for n in BASELINES:  # a tuned law is its law with other gains: the same gains dataclass
+        if n.endswith("_tuned"):
+            assert BASELINES[n].Gains is BASELINES[n.removesuffix("_tuned")].Gains, n
     assert sorted(on_kanayama) == [
         "backstepping", "ekf_kanayama", "fierro_stabilization", "kinematic_pi", "kinematic_pvt",
         "nn_backstepping",
@@ -215,7 +230,13 @@ def test_episode_start_resets_only_that_env(name):
     a_cont = cont.predict(obs[-1], episode_start=np.array([False, False]))[0]
     a_reset = reset.predict(obs[-1], episode_start=np.array([True, False]))[0]
     fresh = baselines.make_baseline(name, probe).predict(obs[-1])[0]
-    np.testing.assert_allclose(a_reset[0], fresh[0], rtol=1e-6, atol=1e-7)
-    np.testing.assert_allclose(a_reset[1], a_cont[1], rtol=1e-6, atol=1e-7)
-    if cont.initial_state(1):  # stateful: the history matters, so the reset was real
+    # an MPC's action is an NLP solution: a warm start from another plan converges to it within
+    # the solver's tolerance (NMPCGains.tol = 1e-6), so compare to 10x that; its state is the
+    # warm start (and nmpc_offset_free's observer, ~0 on these nominal observations), which
+    # changes the solver's path, not the solution: no history to detect
+    mpc = name.startswith("nmpc")
+    tol = {"rtol": 1e-5, "atol": 1e-5} if mpc else {"rtol": 1e-6, "atol": 1e-7}
+    np.testing.assert_allclose(a_reset[0], fresh[0], **tol)
+    np.testing.assert_allclose(a_reset[1], a_cont[1], **tol)
+    if cont.initial_state(1) and not mpc:  # stateful: the history matters, so the reset was real
         assert not np.allclose(a_cont[0], fresh[0], rtol=1e-6, atol=1e-7), name

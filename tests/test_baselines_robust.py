@@ -36,7 +36,9 @@ st = pytest.importorskip("hypothesis.strategies")
 given, settings, HealthCheck = hyp.given, hyp.settings, hyp.HealthCheck
 sb3_vec = pytest.importorskip("stable_baselines3.common.vec_env")
 
-NAMES = sorted(BASELINES)
+# the gains dataclasses of the papers' laws; a `<law>_tuned` shares its law's (swept once), and
+# NMPCGains' options are checked in tests/test_nmpc.py (test_bad_options_name_the_option)
+NAMES = sorted(n for n in BASELINES if not n.endswith("_tuned") and not n.startswith("nmpc"))
 
 #: one short episode per task (a robot every baseline of that task can drive)
 TASK_ENVS: dict[str, tuple[str, dict[str, Any]]] = {

@@ -105,9 +105,9 @@ def test_every_registered_id_has_its_page(generated):
 def test_every_env_kwarg_has_type_default_and_meaning():
     gen = _gen()
     rows = gen.env_kwarg_rows()
-    config = gen._import_first("nh_envs.sim.config", "nh_envs.config")
-    names = [k if isinstance(k, str) else getattr(k, "name", None) for k in config.ENV_KWARGS]
-    assert [r[0] for r in rows] == names
+    from nh_envs.sim.config import ENV_KWARGS
+
+    assert [r[0] for r in rows] == list(ENV_KWARGS)
     for name, typ, default, meaning in rows:
         assert typ and default and meaning, name
 

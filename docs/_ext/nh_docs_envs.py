@@ -7,32 +7,13 @@ import dataclasses
 import inspect
 import re
 import sys
-from typing import Any
 
-from nh_docs_common import _code, _docstring, _import_first, _md, _rst, _table, env_ids, slug
+from nh_docs_common import _code, _docstring, _md, _rst, _table, env_ids, slug
 
 # -- the env kwargs: the one place the integrator adapts ------------------------------------
 #: meanings of the kwargs that have no EnvConfig field comment; used only while the core has
 #: no kwarg list with meanings (the core refactor gives ENV_KWARGS name/type/default/meaning,
 #: and then this table is not read)
-_FALLBACK_MEANINGS = {
-    "plant": '"rigid", "flexible" (with epsilon=, grip=) or "pymunk" (with grip=, obstacles=, arena=)',
-    "robot": "a preset name (nh_envs.PRESETS) or a RobotParams: the nominal robot controllers believe",
-    "reference": "a built-in reference name or a Reference/Path; its own kwargs are passed flat (radius=, speed=, seed= ...)",
-    "target": "parking: the target pose (x [m], y [m], θ [rad])",
-    "path_speed": "path following: the desired speed [m/s], or (v0, v1) ramped over the episode",
-    "noise": 'Gaussian measurement noise {"pose": σ, "wheel_speeds": σ}',
-    "observation": '"task" (for RL: invariant to the robot\'s placement) or "measurement" (for controllers)',
-    "epsilon": "flexible plant: the slip parameter ε >= 0 (ε = 0 is the rigid plant)",
-    "grip": "flexible and pymunk plants: the friction coefficient µ_f of the tyre-ground contact",
-    "obstacles": 'pymunk plant: [{"type": "circle", "center": [x, y], "radius": r}, {"type": "box", ...}]',
-    "arena": "pymunk plant: half-size of the walled square [m]",
-    "collision_terminates": "pymunk plant: whether a collision ends the episode (None: parking only)",
-    "randomize": "per-episode domain randomisation (nh_envs.randomization)",
-    "render_mode": '"rgb_array" or "human"',
-    "mismatch": 'factors on the true robot, e.g. {"mass": 1.5, "inertia": 1.5}',
-    "disturbance": 'None, "noise", or {"kind": "sinusoid", "amplitude": [...], "frequency": [...]}',
-}
 
 
 def _field_comments(cls: type) -> dict[str, str]:
@@ -69,47 +50,11 @@ def _own_field_comments(cls: type) -> dict[str, str]:
 
 
 def env_kwarg_rows() -> list[tuple[str, str, str, str]]:
-    """Every env kwarg as ``(name, type, default, meaning)``: THE function to adapt when the
-    env's kwarg list changes shape.
+    """Every env kwarg as ``(name, type, default, meaning)``, from the one list of the env's
+    kwargs, :data:`nh_envs.sim.kwargs.ENV_KWARG_SPECS` (the env takes its kwargs from it)."""
+    from nh_envs.sim.kwargs import ENV_KWARG_SPECS
 
-    1. If the config module's ``ENV_KWARGS`` holds objects (spec values with ``name`` and
-       ``type``/``default``/``meaning`` or ``doc``/``description``/``help`` attributes, or
-       mappings with those keys), they are read as they are.
-    2. Otherwise (today: a tuple of names) the type and default come from the signature of
-       ``NonholonomicEnv.__init__`` and the meaning from the comment of the ``EnvConfig`` field of
-       the same name, else from :data:`_FALLBACK_MEANINGS`.
-    """
-    config = _import_first("nh_envs.sim.config", "nh_envs.config")
-    env_mod = _import_first("nh_envs.sim.env", "nh_envs.env")
-    kwargs = config.ENV_KWARGS
-
-    def get(obj: Any, *names: str) -> Any:
-        for n in names:
-            if isinstance(obj, dict) and n in obj:
-                return obj[n]
-            if hasattr(obj, n):
-                return getattr(obj, n)
-        return None
-
-    rows: list[tuple[str, str, str, str]] = []
-    if any(not isinstance(k, str) for k in kwargs):
-        for spec in kwargs:
-            name = spec if isinstance(spec, str) else get(spec, "name")
-            typ = get(spec, "type", "annotation", "kind")
-            typ = getattr(typ, "__name__", typ)
-            default = get(spec, "default")
-            meaning = get(spec, "meaning", "doc", "description", "help") or ""
-            rows.append((str(name), "" if typ is None else str(typ), repr(default), str(meaning)))
-        return rows
-    sig = inspect.signature(env_mod.NonholonomicEnv.__init__)
-    comments = _field_comments(config.EnvConfig)
-    for name in kwargs:
-        p = sig.parameters.get(name)
-        typ = "" if p is None or p.annotation is p.empty else str(p.annotation)
-        default = "" if p is None or p.default is p.empty else repr(p.default)
-        meaning = comments.get(name) or _FALLBACK_MEANINGS.get(name, "")
-        rows.append((name, typ, default, meaning))
-    return rows
+    return [(k.name, k.type, repr(k.default), k.doc) for k in ENV_KWARG_SPECS]
 
 
 # -- env pages --------------------------------------------------------------------------------
