@@ -40,7 +40,6 @@ def _section(md: str, title_start: str) -> str:
 
 def bench_block(folder: Path, rel: str) -> str:
     run = json.loads((folder / "run.json").read_text())
-    lb = (folder / "leaderboard.md").read_text()
     agg = (folder / "aggregate.md").read_text()
     seeds = run.get("training_seeds", {})
     n_seeds = sorted({len(v) for v in seeds.values() if v})
@@ -124,7 +123,10 @@ def main(argv: list[str] | None = None) -> int:
     fair = fairness_block(a.results)
     changed = []
     for path, blocks in (
-        (ROOT / "README.md", [(BENCH, bench_block(a.results, rel))]),  # a landing page: links the fairness table
+        (
+            ROOT / "README.md",
+            [(BENCH, bench_block(a.results, rel))],
+        ),  # a landing page: links the fairness table
         (ROOT / "docs" / "benchmarks.md", [(FAIR, fair)]),
     ):
         old = path.read_text(encoding="utf-8")
