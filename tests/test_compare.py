@@ -62,7 +62,8 @@ def test_a_run_against_itself_is_within_tolerance(tiny_run, capsys):
     out = capsys.readouterr().out
     assert "within tolerance" in out and "2 rows" in out and " 0 beyond" in out
     assert main(["compare", str(SNAPSHOT), str(SNAPSHOT)]) == 0  # the committed snapshot
-    assert "episode statuses not compared" in capsys.readouterr().out  # it has no episodes
+    out = capsys.readouterr().out  # the snapshot holds episodes.jsonl: statuses compared too
+    assert " 0 beyond" in out and "episode statuses not compared" not in out
 
 
 def test_one_cell_doubled_exits_1_and_names_the_cell(tiny_run, tmp_path, capsys):
