@@ -13,12 +13,10 @@ which still exports ``train``.
 
 from __future__ import annotations
 
-import importlib
-import importlib.abc
-import importlib.machinery
-import sys
-import warnings
 from types import ModuleType
+
+from nh_envs.compat import MovedModuleFinder
+from nh_envs.compat import install as _install_finder
 
 __all__ = ["MOVED", "MovedModuleFinder", "install"]
 
@@ -45,37 +43,6 @@ MOVED: dict[str, str] = {
 }
 
 
-class MovedModuleFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
-    """Finds the old paths of :data:`MOVED` and loads each as its new module, with a warning."""
-
-    def __init__(self) -> None:
-        self._specs: dict[str, importlib.machinery.ModuleSpec | None] = {}
-
-    def find_spec(
-        self, fullname: str, path: object = None, target: ModuleType | None = None
-    ) -> importlib.machinery.ModuleSpec | None:
-        if fullname not in MOVED:
-            return None
-        return importlib.machinery.ModuleSpec(fullname, self)
-
-    def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType:
-        new = MOVED[spec.name]
-        warnings.warn(
-            f"{spec.name} moved to {new}; the old path goes in the next release",
-            DeprecationWarning,
-            stacklevel=2,  # warnings skips the import system's frames: the import statement
-        )
-        module = importlib.import_module(new)
-        self._specs[spec.name] = module.__spec__  # the import system stamps the alias spec on it
-        return module
-
-    def exec_module(self, module: ModuleType) -> None:
-        """Nothing to run (the module ran at its new path); give it back its own spec."""
-        alias = module.__spec__
-        if alias is not None:
-            module.__spec__ = self._specs.pop(alias.name, alias)
-
-
 class _Package(ModuleType):
     """The ``agents`` package's module type: importing an old path binds the moved module as an
     attribute of ``agents`` (``import agents.card`` then ``agents.card.write_card``), except
@@ -95,10 +62,9 @@ class _Package(ModuleType):
 
 
 def install(package: ModuleType) -> None:
-    """Put :class:`MovedModuleFinder` first on :data:`sys.meta_path`, once (it answers for the
-    names of :data:`MOVED` only, before a path finder could find a stale file of an old
-    install, or an editable install's source tree, at the old path), and make ``package``
-    (``agents``) keep its public names (:class:`_Package`)."""
-    if not any(isinstance(f, MovedModuleFinder) for f in sys.meta_path):
-        sys.meta_path.insert(0, MovedModuleFinder())
+    """Put the core's :class:`~nh_envs.compat.MovedModuleFinder` of :data:`MOVED` first on
+    :data:`sys.meta_path`, once (it answers for the names of :data:`MOVED` only, before a path
+    finder could find a stale file of an old install, or an editable install's source tree, at
+    the old path), and make ``package`` (``agents``) keep its public names (:class:`_Package`)."""
+    _install_finder(MOVED)
     package.__class__ = _Package

@@ -6,7 +6,7 @@ gymnasium only: never torch, stable-baselines3 or pymunk.
 
 from types import ModuleType
 
-from . import _compat
+from . import compat as _compat
 from .params import PRESETS, RobotParams, get_robot
 from .registration import ENV_IDS, register_all
 

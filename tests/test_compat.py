@@ -1,4 +1,4 @@
-"""The old import paths of the moved modules (nh_envs._compat): a DeprecationWarning, same object."""
+"""The old import paths of the moved modules (nh_envs.compat): a DeprecationWarning, same object."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import sys
 import pytest
 
 import nh_envs
-from nh_envs._compat import MOVED
+from nh_envs.compat import MOVED
 
 
 @pytest.mark.parametrize("old", sorted(MOVED))

@@ -15,6 +15,7 @@ import importlib.abc
 import importlib.machinery
 import sys
 import warnings
+from collections.abc import Mapping
 from types import ModuleType
 
 #: old module path -> new module path
@@ -29,9 +30,9 @@ MOVED: dict[str, str] = {
 }
 
 
-def _warn(old: str, stacklevel: int) -> str:
+def _warn(old: str, stacklevel: int, moved: Mapping[str, str] = MOVED) -> str:
     """Warn that ``old`` moved; return its new path."""
-    new = MOVED[old]
+    new = moved[old]
     warnings.warn(
         f"{old} moved to {new}; the old path goes in the next release",
         DeprecationWarning,
@@ -41,31 +42,41 @@ def _warn(old: str, stacklevel: int) -> str:
 
 
 class MovedModuleFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
-    """Finds the old paths of :data:`MOVED` and loads each as its new module, with a warning."""
+    """Finds the old paths of a table ``moved`` (old path -> new path; :data:`MOVED` by
+    default) and loads each as its new module, with a warning. The agents package uses it
+    with its own table."""
+
+    def __init__(self, moved: Mapping[str, str] = MOVED) -> None:
+        self.moved = moved
+        self._specs: dict[str, importlib.machinery.ModuleSpec | None] = {}
 
     def find_spec(
         self, fullname: str, path: object = None, target: ModuleType | None = None
     ) -> importlib.machinery.ModuleSpec | None:
-        if fullname not in MOVED:
+        if fullname not in self.moved:
             return None
         return importlib.machinery.ModuleSpec(fullname, self)
 
     def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType:
         # stacklevel 2: the warnings module skips the import system's frames, so the warning
         # names the user's import statement
-        module = importlib.import_module(_warn(spec.name, stacklevel=2))
+        module = importlib.import_module(_warn(spec.name, stacklevel=2, moved=self.moved))
         # the import system stamps the alias spec on the module it gets; keep the real one
-        self._real_spec = module.__spec__
+        self._specs[spec.name] = module.__spec__
         return module
 
     def exec_module(self, module: ModuleType) -> None:
-        module.__spec__ = self._real_spec  # the module ran at its new path already
+        """Nothing to run (the module ran at its new path); give it back its own spec."""
+        alias = module.__spec__
+        if alias is not None:
+            module.__spec__ = self._specs.pop(alias.name, alias)
 
 
-def install() -> None:
-    """Put :class:`MovedModuleFinder` on :data:`sys.meta_path` once."""
-    if not any(isinstance(f, MovedModuleFinder) for f in sys.meta_path):
-        sys.meta_path.insert(0, MovedModuleFinder())  # before any finder of stale files
+def install(moved: Mapping[str, str] = MOVED) -> None:
+    """Put a :class:`MovedModuleFinder` of ``moved`` first on :data:`sys.meta_path`, once per
+    table (before any finder of stale files at the old paths)."""
+    if not any(isinstance(f, MovedModuleFinder) and f.moved is moved for f in sys.meta_path):
+        sys.meta_path.insert(0, MovedModuleFinder(moved))
 
 
 def moved_attribute(name: str) -> ModuleType:
