@@ -33,7 +33,7 @@ import numpy as np
 
 from nh_envs.bench.aggregates import BEST_CLASSICAL
 from nh_envs.bench.aggregates import CSV_NAME as AGG_CSV
-from nh_envs.bench.protocol import PERTURBED_GROUPS, RESOLUTION, Cell, clearly_better
+from nh_envs.bench.protocol import PERTURBED_GROUPS, RESOLUTION, Cell, clearly_better, failed_run
 from nh_envs.bench.results_store import FILENAME, read
 from nh_envs.bench.stats import iqm
 
@@ -60,7 +60,7 @@ def _cells(folder: Path) -> dict[tuple[str, str], Cell]:
     out = {}
     for key, recs in runs.items():
         vals = tuple(float(r["metrics"]["rmse_pos_ss"]) for r in recs)
-        out[key] = Cell(key[1], vals, sum(r["status"] == "failed" for r in recs))
+        out[key] = Cell(key[1], vals, sum(failed_run(r["status"], r["metrics"]) for r in recs))
     return out
 
 

@@ -100,7 +100,7 @@ def test_suite_files_and_errors(tmp_path):
 
 # -- leaderboard aggregation and ranking -------------------------------------------------------
 def _ep(sc, pol, seed, ss, status="ok"):
-    m = {k: 0.0 for k in M.METRICS}
+    m = {k: 0.0 for k in M.METRICS} | {"progress": 1.0}
     m["rmse_pos_ss"] = ss
     m["failed"] = float(status == "failed")
     return EpisodeResult(sc, pol, seed, status, m if status in ("ok", "failed") else {})

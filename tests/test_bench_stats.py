@@ -87,6 +87,34 @@ def test_score_rule():
     assert math.isnan(protocol.score(1e-3, False, math.nan))
 
 
+def test_a_run_that_does_not_progress_fails():
+    assert protocol.failed_run("failed", {"progress": 1.0})
+    assert protocol.failed_run("ok", {"progress": protocol.MIN_PROGRESS - 1e-9})
+    assert protocol.failed_run("ok", {"progress": math.nan})
+    assert not protocol.failed_run("ok", {"progress": protocol.MIN_PROGRESS})
+    assert not protocol.failed_run("ok", {})  # a result written before the metric
+
+
+def test_the_weak_reference_of_a_path_row_is_its_lost_bound():
+    from nh_envs.bench.reference import PATH_TASK, lost_bound, reference_errors
+    from nh_envs.bench.suites import Scenario
+    from nh_envs.evaluation import EpisodeResult
+
+    path = Scenario("p", "nh_envs/PathFollowing-v0", seeds=(1,))
+    track = Scenario("t", "nh_envs/Tracking-v0", seeds=(1,))
+    assert lost_bound(path) == (PATH_TASK, 3.0)
+    assert lost_bound(Scenario("q", "nh_envs/PathFollowing-v0", {"max_error": 2.0})) == (
+        PATH_TASK,
+        2.0,
+    )
+    eps = [
+        EpisodeResult(sc, protocol.REFERENCE_POLICY, 1, "ok", {"rmse_pos_ss": 0.02})
+        for sc in ("p", "t")
+    ]
+    assert reference_errors(eps, [path, track]) == {"p": 3.0, "t": 0.02}
+    assert reference_errors(eps) == {"p": 0.02, "t": 0.02}  # without the scenarios: as run
+
+
 def _cell(name, errors, failed=0):
     return protocol.Cell(name, tuple(errors), failed)
 
@@ -130,7 +158,7 @@ def test_aggregates_of_a_synthetic_bench():
         kind: str
 
     def ep(sc, pol, seed, err, ts=None):
-        m = {k: 0.0 for k in M.METRICS}
+        m = {k: 0.0 for k in M.METRICS} | {"progress": 1.0}
         m["rmse_pos_ss"] = err
         return EpisodeResult(sc, pol, seed, "ok", m, training_seed=ts)
 

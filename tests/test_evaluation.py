@@ -59,6 +59,15 @@ def test_success_thresholds():
     assert not M.success(0.0, 0.0, failed=True)
 
 
+def test_progress_is_the_driven_over_the_asked_distance():
+    ref = np.column_stack([np.full(11, 0.5), np.zeros(11)])
+    half = np.column_stack([np.r_[9.0, np.full(10, 0.25)], np.zeros(11)])  # sample 0 unused
+    assert M.progress(half, ref) == pytest.approx(0.5)
+    assert M.progress(ref, ref) == pytest.approx(1.0)
+    assert M.progress(np.zeros((11, 2)), ref) == 0.0  # stayed at the start
+    assert M.progress(np.zeros((11, 2)), np.zeros((11, 2))) == 1.0  # nothing asked (parking)
+
+
 def test_episode_metrics_reads_every_key_and_skips_torque_row_0():
     n = 11
     series = {

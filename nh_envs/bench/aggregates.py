@@ -3,7 +3,8 @@
 From a :class:`~nh_envs.bench.leaderboard.BenchResult` (docs/benchmarks.md, "The protocol"):
 
 * every run (training seed × evaluation episode) gets its normalized score
-  (:func:`nh_envs.bench.protocol.score`, against the scenario's zero-torque reference);
+  (:func:`nh_envs.bench.protocol.score`, against the scenario's weak reference; a run is
+  failed as :func:`nh_envs.bench.protocol.failed_run` says);
 * per group of scenarios and policy: the IQM score over the group's scenarios × runs, with its
   stratified-bootstrap 95 % interval (the scenarios are the strata: Agarwal et al. 2021).
   The groups are ``all``, ``perturbed`` (:data:`~nh_envs.bench.protocol.PERTURBED_GROUPS`)
@@ -30,7 +31,7 @@ import numpy as np
 
 from ..evaluation import metrics as _m
 from . import stats
-from .protocol import PERTURBED_GROUPS, RESOLUTION, episode_scores, is_learned
+from .protocol import PERTURBED_GROUPS, RESOLUTION, episode_scores, failed_run, is_learned
 
 __all__ = [
     "Aggregates",
@@ -92,7 +93,7 @@ def _scores(res: Any) -> dict[tuple[str, str], np.ndarray]:
             continue
         s = episode_scores(
             [float(e.metrics.get(_m.HEADLINE, math.nan)) for e in eps],
-            [e.status == "failed" for e in eps],
+            [failed_run(e.status, e.metrics) for e in eps],
             res.reference[sc],
         )
         if np.all(np.isfinite(s)):

@@ -103,6 +103,7 @@ _ATOL = {
     "effort": 1e-9,  # [N² m²]
     "torque_rate": 1e-9,  # [N m]
     "peak_slip": 1e-9,  # [m/s]
+    "progress": 1e-9,  # [1] a ratio of distances of order 1
     # a fraction of steps: a torque within one ulp of the limit counts or not, one step in the
     # 1,000 of a default row (20 s at dt = 0.02 s)
     "saturation": 1e-3,

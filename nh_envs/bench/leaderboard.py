@@ -11,9 +11,10 @@ the IQM of ``rmse_pos_ss`` with its stratified-bootstrap interval over every run
 seed × evaluation seed: a learned policy's name expands to its shipped training seeds,
 :mod:`nh_envs.bench.seeds`), and the policy's rank in the scenario. Ranking
 (docs/benchmarks.md, "The protocol"; :mod:`nh_envs.bench.protocol`): among the policies that can
-run the scenario, one ranks above another only if it is *clearly* better: fewer failed
-episodes, or an IQM ``rmse_pos_ss`` lower by more than the tracking resolution with a 95 %
-interval of the difference that excludes zero; otherwise they tie and share the average rank.
+run the scenario, one ranks above another only if it is *clearly* better: fewer failed runs
+(:func:`~nh_envs.bench.protocol.failed_run`), or an IQM ``rmse_pos_ss`` lower by more than the
+tracking resolution with a 95 % interval of the difference that excludes zero; otherwise they
+tie and share the average rank.
 The summary gives each policy's mean rank over the scenarios it was ranked in (with that count,
 its wins, clear of every other policy, and its failed episodes).
 Policies that cannot run a scenario appear as ``n/a``; a policy that raised appears as
@@ -34,7 +35,7 @@ from ..evaluation import metrics as _m
 from . import seeds as _seeds
 from . import stats as _stats
 from .backends import LocalBackend, execute
-from .protocol import Cell, rank_cells
+from .protocol import MIN_PROGRESS, Cell, failed_run, rank_cells
 from .reference import ZeroTorque, reference_errors
 from .suites import Scenario
 
@@ -63,6 +64,8 @@ class Entry:
     policy: str
     status: str  # "ok" | "n/a" | "error"
     episodes: int = 0
+    #: runs the protocol counts as failed: the env ended them early, or they drove less than
+    #: MIN_PROGRESS of the asked distance (:func:`nh_envs.bench.protocol.failed_run`)
     failed: int = 0
     stats: dict[str, tuple[float, float, float]] = field(default_factory=dict)
     rank: float = math.nan
@@ -125,7 +128,7 @@ def aggregate(
                     k: _m.bootstrap_ci([e.metrics[k] for e in runs], seed=boot_seed)
                     for k in _m.METRICS
                 }
-                fails = [e for e in runs if e.status == "failed"]
+                fails = [e for e in runs if failed_run(e.status, e.metrics)]
                 values = tuple(float(e.metrics[_m.HEADLINE]) for e in runs)
                 finite = [v if math.isfinite(v) else math.inf for v in values]
                 iqm = (
@@ -142,7 +145,7 @@ def aggregate(
                         len(runs),
                         len(fails),
                         stats,
-                        reason=fails[0].reason if fails else "",
+                        reason=_fail_reason(fails[0]) if fails else "",
                         values=values,
                         training_seeds=tuple(e.training_seed for e in runs),
                         iqm=iqm,
@@ -150,6 +153,12 @@ def aggregate(
                 )
     rank_entries(entries)
     return entries
+
+
+def _fail_reason(ep: EpisodeResult) -> str:
+    if ep.status == "failed":
+        return ep.reason
+    return f"progress {float(ep.metrics.get('progress', math.nan)):.2f} < {MIN_PROGRESS:g}"
 
 
 def rank_entries(entries: Sequence[Entry], seed: int = 0) -> None:
@@ -282,5 +291,5 @@ def run_bench(
         entries,
         time.perf_counter() - t0,
         list(notes),
-        reference_errors(episodes),
+        reference_errors(episodes, scenarios),
     )

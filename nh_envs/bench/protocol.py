@@ -24,13 +24,22 @@ al. 2015): per episode, on a log scale of ``rmse_pos_ss``, 0 at the scenario's w
 
 The weak reference ``e_0`` is the IQM error of :data:`REFERENCE_POLICY` (zero torque: the
 robot left alone, which every policy must beat) on the scenario's seeds, run by the bench
-beside the policies (:mod:`nh_envs.bench.reference`). A failed episode scores 0.
+beside the policies (:mod:`nh_envs.bench.reference`). On a path-following row the robot left
+alone stays at the start, on the path, and its cross-track error (a few centimetres) is no
+scale: there ``e_0`` is the row's lost bound, the cross-track error at which the env ends the
+episode (``max_error``, 3 m by default; the zero-torque errors of the tracking rows are 0.4 to
+2.8 m). A failed episode scores 0.
+
+**Failed** (:func:`failed_run`): an episode the env ended early (lost, numerical failure,
+collision), or one that drove less than :data:`MIN_PROGRESS` of the distance its reference
+asks for (the ``progress`` metric; a path follower that stays put keeps its cross-track error
+small without doing the task). Failures score 0 and order the ranks first.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +52,8 @@ __all__ = [
     "Cell",
     "score",
     "episode_scores",
+    "failed_run",
+    "MIN_PROGRESS",
     "clearly_better",
     "rank_cells",
     "standing",
@@ -54,6 +65,8 @@ __all__ = [
 RESOLUTION = 1e-4
 #: the weak reference of the normalized score (score 0)
 REFERENCE_POLICY = "zero_torque"
+#: a run that drives less than this fraction of the distance its reference asks for failed
+MIN_PROGRESS = 0.5
 #: the suite groups where the plant or the sensors differ from the nominal model
 PERTURBED_GROUPS = ("slip", "payload", "geometry", "disturbance", "noise", "actuation")
 
@@ -62,6 +75,16 @@ def is_learned(spec: object) -> bool:
     """Whether a policy factory is a learned agent (``kind == "agent"``, what the agents'
     plugin declares) rather than a classical law."""
     return getattr(spec, "kind", "") == "agent"
+
+
+def failed_run(status: str, metrics: Mapping[str, float]) -> bool:
+    """Whether a run counts as failed in the protocol (module docstring): the env failed it,
+    or its ``progress`` is below :data:`MIN_PROGRESS` (or not a number). A result without the
+    metric (written before it existed) is judged by its status alone."""
+    if status == "failed":
+        return True
+    p = metrics.get("progress")
+    return p is not None and not float(p) >= MIN_PROGRESS
 
 
 def score(error: float, failed: bool, reference: float, resolution: float = RESOLUTION) -> float:

@@ -19,6 +19,9 @@ metric                    definition
 ``torque_rate``           RMS of ``‖τ_k − τ_{k−1}‖`` over consecutive applied torques [N m]
 ``peak_slip``             ``max |slip_w|``, the lateral slip speed (flexible plant) [m/s]
 ``success``               final position error < 0.05 m and heading error < 0.1 rad, not failed
+``progress``              ``Σ v / Σ v_r``: the distance driven over the distance the reference
+                          asks for (forward speeds, samples after reset; 1 where it asks for
+                          none, as in parking)
 ``failed``                the episode terminated early (lost, numerical failure, collision)
 ``step_cost_us``          the policy's own compute per control step [µs]
 ========================  =====================================================================
@@ -55,6 +58,7 @@ __all__ = [
     "torque_rate",
     "peak_slip",
     "success",
+    "progress",
     "episode_metrics",
     "bootstrap_ci",
 ]
@@ -71,13 +75,14 @@ METRICS: tuple[str, ...] = (
     "torque_rate",
     "peak_slip",
     "success",
+    "progress",
     "failed",
     "step_cost_us",
 )
 #: the ranking metric of the leaderboard
 HEADLINE = "rmse_pos_ss"
-#: metrics where smaller is better (all but ``success``)
-LOWER_IS_BETTER = frozenset(METRICS) - {"success"}
+#: metrics where smaller is better (all but ``success`` and ``progress``)
+LOWER_IS_BETTER = frozenset(METRICS) - {"success", "progress"}
 SUCCESS_POSITION = 0.05  # [m]
 SUCCESS_HEADING = 0.1  # [rad]
 STEADY_STATE_FRACTION = 0.25  # the last quarter of the episode
@@ -173,6 +178,20 @@ def success(final_pos_err: float, final_heading_err: float, failed: bool = False
     return (not failed) and float(final_pos_err) < SUCCESS_POSITION and h < SUCCESS_HEADING
 
 
+def progress(velocity: Any, ref_velocity: Any) -> float:
+    """``Σ_k v_k / Σ_k v_r,k`` over the samples after reset (``k ≥ 1``): the distance the robot
+    drove over the distance its reference asks for, from the forward speeds; 1 when the
+    reference asks for none (the mean ``v_r`` below 1 µm/s, as in parking). A
+    path follower's position error is the cross-track distance, which a robot that stays at
+    the start keeps small: the protocol reads this ratio to tell (docs/benchmarks.md)."""
+    v = np.asarray(velocity, dtype=float)[1:, 0]
+    vr = np.asarray(ref_velocity, dtype=float)[1:, 0]
+    asked = float(np.sum(vr))
+    if not abs(asked) > 1e-6 * max(len(vr), 1):
+        return 1.0
+    return float(np.sum(v)) / asked
+
+
 def episode_metrics(
     series: Mapping[str, np.ndarray],
     *,
@@ -201,6 +220,7 @@ def episode_metrics(
         "torque_rate": torque_rate(tau),
         "peak_slip": peak_slip(np.asarray(series["slip"], dtype=float)[:, 0]),
         "success": float(success(float(e[-1]), float(h[-1]), failed)),
+        "progress": progress(series["velocity"], series["ref_velocity"]),
         "failed": float(bool(failed)),
         "step_cost_us": float(step_cost_us),
     }
