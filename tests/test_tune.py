@@ -104,6 +104,18 @@ def test_objective_penalises_failures_and_chatter():
     assert math.isclose(p["penalty"], tune_mod.SMOOTH_PENALTY) and v > 0
 
 
+def test_the_nominal_guard_charges_a_loss_to_the_paper_gains_on_a_nominal_row():
+    rows = {
+        "nom": [{"status": "ok", "rmse_pos_ss": 1e-3, "torque_rate": 0.1}],
+        "slip": [{"status": "ok", "rmse_pos_ss": 1e-4, "torque_rate": 0.1}],
+    }
+    v, p = tune_mod.objective(rows, None, {"nom": -4.0})  # the paper gains had 0.1 mm there
+    assert math.isclose(p["nominal"], tune_mod.NOMINAL_PENALTY)  # one decade lost
+    assert math.isclose(v, -3.5 + tune_mod.NOMINAL_PENALTY)
+    _, p = tune_mod.objective(rows, None, {"nom": -2.0})  # better than the paper gains: free
+    assert p["nominal"] == 0.0
+
+
 def test_tuning_seeds_are_below_the_evaluation_seeds():
     assert tune_mod.tuning_seeds(3) == (0, 1, 2)
     with pytest.raises(ValueError):

@@ -15,7 +15,10 @@ Protocol
     * **Objective** (:func:`objective`, one function, minimised): the mean over scenarios of
       ``log10(rmse_pos_ss)`` (the headline metric, floored at 1 µm), a failed or raising
       episode counted as :data:`FAILED_LOG10`; plus the smoothness penalty
-      ``SMOOTH_PENALTY × mean_s max(0, log10(torque_rate_s / (3 × paper torque_rate_s)))``.
+      ``SMOOTH_PENALTY × mean_s max(0, log10(torque_rate_s / (3 × paper torque_rate_s)))``;
+      plus the nominal guard ``NOMINAL_PENALTY × max_n max(0, L_n − L_n(paper))`` over the
+      nominal rows ``n`` (group :data:`NOMINAL_GROUP`), ``L`` the row's mean log10 error: a
+      tuned law must not lose to its paper gains where the model is exact.
     * **Budget**: CPU seconds of this process (the episodes run in it, serially); a trial that
       starts within the budget finishes. ``trials`` caps the count.
     * **Reproducibility**: the sampler is seeded and every episode is deterministic, so the
@@ -47,6 +50,8 @@ from .suites import SUITES, Scenario, get_suite
 __all__ = [
     "FAILED_LOG10",
     "SMOOTH_PENALTY",
+    "NOMINAL_GROUP",
+    "NOMINAL_PENALTY",
     "RATE_FACTOR",
     "TuneConfig",
     "objective",
@@ -63,6 +68,11 @@ ERROR_FLOOR = 1e-6
 RATE_FACTOR = 3.0
 #: weight of a decade beyond the smoothness limit in the objective
 SMOOTH_PENALTY = 10.0
+#: the suite group of the nominal rows, where a tuned law must not lose to its paper gains
+NOMINAL_GROUP = "reference"
+#: weight of a decade lost to the paper gains on the worst nominal row: a constraint in effect
+#: (1 % worse costs 0.43, more than most trials gain over the paper gains)
+NOMINAL_PENALTY = 100.0
 
 
 @dataclass(frozen=True)
@@ -95,35 +105,45 @@ def tuning_seeds(n: int) -> tuple[int, ...]:
     return tuple(range(integer("n", n, lo=1, hi=EVAL_SEED_BASE)))
 
 
+def _log_errors(results: Mapping[str, Sequence[Mapping[str, Any]]]) -> dict[str, float]:
+    """scenario -> the mean over its episodes of ``log10(max(rmse_pos_ss, ERROR_FLOOR))``, a
+    failed or raising episode counted as :data:`FAILED_LOG10`."""
+    out = {}
+    for sc, rows in results.items():
+        vals = []
+        for r in rows:
+            err = r.get("rmse_pos_ss", math.nan)
+            ok = r.get("status") == "ok" and math.isfinite(err)
+            vals.append(math.log10(max(err, ERROR_FLOOR)) if ok else FAILED_LOG10)
+        out[sc] = sum(vals) / len(vals)
+    return out
+
+
 def objective(
     results: Mapping[str, Sequence[Mapping[str, Any]]],
     paper_rates: Mapping[str, float] | None = None,
+    paper_nominal: Mapping[str, float] | None = None,
 ) -> tuple[float, dict[str, float]]:
     """The tuning objective (module docstring) of ``results`` (scenario -> episode rows with
-    ``status``, ``rmse_pos_ss``, ``torque_rate``) and its parts ``{"error", "penalty"}``.
-    ``paper_rates`` (scenario -> the paper gains' mean torque_rate) turns the penalty on."""
-    errors, excess = [], []
+    ``status``, ``rmse_pos_ss``, ``torque_rate``) and its parts ``{"error", "penalty",
+    "nominal"}``. ``paper_rates`` (scenario -> the paper gains' mean torque_rate) turns the
+    smoothness penalty on; ``paper_nominal`` (nominal scenario -> the paper gains' mean
+    log10 error, :func:`_log_errors`) the nominal guard."""
+    logs = _log_errors(results)
+    if not logs:
+        raise ValueError("no scenario to score")
+    excess = []
     for sc, rows in results.items():
-        vals, rates = [], []
-        for r in rows:
-            err = r.get("rmse_pos_ss", math.nan)
-            if r.get("status") != "ok" or not math.isfinite(err):
-                vals.append(FAILED_LOG10)
-            else:
-                vals.append(math.log10(max(err, ERROR_FLOOR)))
-            rate = r.get("torque_rate", math.nan)
-            if math.isfinite(rate):
-                rates.append(rate)
-        errors.append(sum(vals) / len(vals))
+        rates = [r["torque_rate"] for r in rows if math.isfinite(r.get("torque_rate", math.nan))]
         ref = None if paper_rates is None else paper_rates.get(sc)
         if ref is not None and ref > 0 and rates:
             ratio = (sum(rates) / len(rates)) / (RATE_FACTOR * ref)
             excess.append(max(0.0, math.log10(ratio)) if ratio > 0 else 0.0)
-    if not errors:
-        raise ValueError("no scenario to score")
-    err = sum(errors) / len(errors)
+    err = sum(logs.values()) / len(logs)
     pen = SMOOTH_PENALTY * (sum(excess) / len(excess)) if excess else 0.0
-    return err + pen, {"error": err, "penalty": pen}
+    worse = [max(0.0, logs[sc] - v) for sc, v in (paper_nominal or {}).items() if sc in logs]
+    nominal = NOMINAL_PENALTY * max(worse) if worse else 0.0
+    return err + pen + nominal, {"error": err, "penalty": pen, "nominal": nominal}
 
 
 def tuning_scenarios(cfg: TuneConfig) -> tuple[list[Scenario], str]:
@@ -240,7 +260,9 @@ def tune(
     paper_rates = {
         sc: s["torque_rate"] for sc, s in paper_sum.items() if math.isfinite(s["torque_rate"])
     }
-    paper_value, paper_parts = objective(paper_results, paper_rates)
+    nominal_rows = {sc.name for sc in scenarios if sc.group == NOMINAL_GROUP}
+    paper_nominal = {sc: v for sc, v in _log_errors(paper_results).items() if sc in nominal_rows}
+    paper_value, paper_parts = objective(paper_results, paper_rates, paper_nominal)
 
     sampler = optuna.samplers.TPESampler(seed=cfg.seed)
     study = optuna.create_study(direction="minimize", sampler=sampler)
@@ -263,7 +285,7 @@ def tune(
         trial = study.ask()
         gains = {k: trial.suggest_float(k, lo, hi, log=True) for k, (lo, hi) in space.items()}
         results = _evaluate(cfg.policy, gains, scenarios)
-        value, parts = objective(results, paper_rates)
+        value, parts = objective(results, paper_rates, paper_nominal)
         study.tell(trial, value)
         history.append({"trial": n, "gains": gains, "value": value, **parts})
         if value < best["value"]:
@@ -287,7 +309,9 @@ def tune(
         "objective": (
             "mean over scenarios of log10(max(rmse_pos_ss, 1e-6 m)), a failed episode "
             f"{FAILED_LOG10:g}; + {SMOOTH_PENALTY:g} x mean max(0, log10(torque_rate / "
-            f"({RATE_FACTOR:g} x paper torque_rate)))"
+            f"({RATE_FACTOR:g} x paper torque_rate))); + {NOMINAL_PENALTY:g} x max over the "
+            f"nominal rows (group {NOMINAL_GROUP!r}) of max(0, mean log10 error - the paper "
+            "gains')"
         ),
         "budget_cpu_min": cfg.budget_cpu_min,
         "trials_cap": cfg.trials,
