@@ -82,7 +82,7 @@ def backstepping_law(
     """τ = B̄⁻¹ [M̄ u + C(ν) ν + F(ν)] with the robot ``p`` the controller believes
     (Fierro & Lewis (1997), eq. (15))."""
     ud, wd = acceleration_command(vc, wc, dvc, dwc, v, w, k4)
-    return inverse_dynamics(v, w, ud, wd, p, 0.0, 0.0, lib(v))
+    return inverse_dynamics(v, w, ud, wd, p, m=lib(v))
 
 
 @register_baseline("backstepping")

@@ -141,5 +141,5 @@ class KinematicPVT(Baseline):
         dvc, dwc = velocity_command_rate(
             e1, e2, e3, z.v, z.w, z.vr, z.wr, z.dvr, z.dwr, self.gains, m
         )
-        tau_r, tau_l = inverse_dynamics(z.v, z.w, dvc, dwc, self.nominal, 0.0, 0.0, m)
+        tau_r, tau_l = inverse_dynamics(z.v, z.w, dvc, dwc, self.nominal, m=m)
         return torque_rows(tau_r, tau_l)

@@ -45,6 +45,7 @@ from typing import Any
 import casadi as ca
 
 from nh_envs.dynamics import rigid
+from nh_envs.dynamics.inputs import Inputs
 from nh_envs.dynamics.integrators import rk4_substeps
 
 __all__ = [
@@ -70,12 +71,11 @@ N_STATE = 5  # (x, y, θ, v, ω)
 N_REF = 8
 
 
-def model_derivatives(
-    x: Any, y: Any, th: Any, v: Any, w: Any, tau_r: Any, tau_l: Any, p: Any, m: Any
-) -> tuple[Any, ...]:
-    """``ṡ`` of the reduced state ``(x, y, θ, v, ω)``: the components of
+def model_derivatives(s: Sequence[Any], tau_r: Any, tau_l: Any, p: Any, m: Any) -> tuple[Any, ...]:
+    """``ṡ`` of the reduced state ``s = (x, y, θ, v, ω)``: the components of
     :func:`nh_envs.dynamics.rigid.derivatives` (no generalised disturbance: it is unknown)."""
-    d = rigid.derivatives(x, y, th, 0.0, 0.0, v, w, tau_r, tau_l, 0.0, 0.0, p, m)
+    x, y, th, v, w = s
+    d = rigid.derivatives((x, y, th, 0.0, 0.0, v, w), Inputs(tau_r, tau_l, 0.0, 0.0), p, m)
     return d[0], d[1], d[2], d[5], d[6]
 
 
@@ -87,10 +87,11 @@ def model_step(
 
 
 def reference_derivatives(
-    x: Any, y: Any, th: Any, t: Any, vr: Any, wr: Any, dvr: Any, dwr: Any, ddwr: Any, m: Any
+    s: Sequence[Any], vr: Any, wr: Any, dvr: Any, dwr: Any, ddwr: Any, m: Any
 ) -> tuple[Any, ...]:
-    """The reference unicycle with ``v_r(t) = v_r + v̇_r t``, ``ω_r(t) = ω_r + ω̇_r t +
-    ω̈_r t²/2`` (module docstring): ``(ẋ_r, ẏ_r, θ̇_r, ṫ)``."""
+    """The reference unicycle ``s = (x_r, y_r, θ_r, t)`` with ``v_r(t) = v_r + v̇_r t``,
+    ``ω_r(t) = ω_r + ω̇_r t + ω̈_r t²/2`` (module docstring): ``(ẋ_r, ẏ_r, θ̇_r, ṫ)``."""
+    _, _, th, t = s
     v = vr + dvr * t
     return v * m.cos(th), v * m.sin(th), wr + dwr * t + 0.5 * ddwr * t * t, 1.0
 
@@ -132,7 +133,7 @@ class MPCProblem:
             t0 = rs[3]
             vr0, wr0 = rate[0] + rate[2] * t0, rate[1] + rate[3] * t0 + 0.5 * rate[4] * t0 * t0
             dwr0 = rate[3] + rate[4] * t0
-            ff = rigid.inverse_dynamics(vr0, wr0, rate[2], dwr0, robot, 0.0, 0.0, CASADI_MATH)
+            ff = rigid.inverse_dynamics(vr0, wr0, rate[2], dwr0, robot, m=CASADI_MATH)
             rs = rk4_substeps(reference_derivatives, rs, h, 1, *rate, CASADI_MATH)
             t1 = rs[3]
             vr1 = rate[0] + rate[2] * t1

@@ -80,6 +80,7 @@ from typing import Any
 import numpy as np
 
 from nh_envs.dynamics.flexible import FlexibleParams, frenet_rates, slow_manifold_slip
+from nh_envs.dynamics.inputs import Inputs
 from nh_envs.dynamics.rigid import body_velocity, inverse_dynamics
 from nh_envs.validation import nonneg, real, real_fields
 
@@ -178,7 +179,7 @@ def odometry_with_slip(
     if epsilon == 0.0:
         return v_o, w_o, 0.0 * v_o
     fp = FlexibleParams(epsilon=float(epsilon))
-    w_bar, s_r, s_l = slow_manifold_slip(v_o, w_o, tau_r, tau_l, p, fp, 0.0, 0.0, np)
+    w_bar, s_r, s_l = slow_manifold_slip(v_o, w_o, Inputs(tau_r, tau_l), p, fp, np)
     return v_o + 0.5 * (s_r + s_l), w_o + 0.5 * (s_r - s_l) / p.half_track, w_bar
 
 
@@ -221,7 +222,7 @@ def slip_frenet_law(
     # slow-manifold correction of the surge equation, m (u̇ − ω w) = ΣF^x (docs/models.md,
     # "Flexible model")
     vd_eff = vd - p.mass / p.mass_eff * w * w_bar
-    tau_r_new, tau_l_new = inverse_dynamics(v, w, vd_eff, wd, p, 0.0, 0.0, np)
+    tau_r_new, tau_l_new = inverse_dynamics(v, w, vd_eff, wd, p, m=np)
     return np.stack([tau_r_new, tau_l_new], axis=-1), w_c, dw_c
 
 

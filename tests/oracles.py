@@ -16,17 +16,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from nh_envs.dynamics import rigid
 from nh_envs.dynamics.flexible import STATE_DIM, FlexibleParams, derivatives
+from nh_envs.dynamics.inputs import Inputs
 
 __all__ = ["rigid_reference_solution", "flexible_reference_solution"]
-
-Inputs = tuple[float, float, float, float]
 
 
 def _zoh_radau(
@@ -49,7 +48,7 @@ def _zoh_radau(
     out = [s.copy()]
     nfev = 0
     for k in range(tau.shape[0]):
-        args = (float(tau[k, 0]), float(tau[k, 1]), float(dist[k, 0]), float(dist[k, 1]))
+        args = Inputs(float(tau[k, 0]), float(tau[k, 1]), float(dist[k, 0]), float(dist[k, 1]))
         kw: dict[str, Any] = {}
         if jac is not None:
             kw["jac"] = lambda _t, z, args=args: jac(z, args)
@@ -82,7 +81,7 @@ def rigid_reference_solution(
     """Radau on :func:`nh_envs.dynamics.rigid.derivatives` (state ``(7,)``)."""
 
     def fun(z: np.ndarray, args: Inputs) -> Any:
-        return rigid.derivatives(*z, *args, p, np)
+        return rigid.derivatives(z, args, p, np)
 
     return _zoh_radau(fun, None, state0, torques, p, dt, disturbances, rtol, atol)
 
@@ -101,13 +100,13 @@ def flexible_reference_solution(
     Jacobian is by finite differences, one vectorised call (counted in the evaluations)."""
 
     def fun(z: np.ndarray, args: Inputs) -> list[float]:
-        return list(cast(Any, derivatives)(*(float(c) for c in z), *args, p, fp, math))
+        return list(derivatives([float(c) for c in z], args, p, fp, math))
 
     def jac(z: np.ndarray, args: Inputs) -> np.ndarray:
         hs = 1e-7 * np.maximum(np.abs(z), 1e-3)
         zz = z[:, None] + np.diag(hs)
         zz = np.concatenate([z[:, None], zz], axis=1)
-        f = np.array(cast(Any, derivatives)(*zz, *args, p, fp, np))
+        f = np.array(derivatives(zz, args, p, fp, np))
         return (f[:, 1:] - f[:, :1]) / hs
 
     assert np.asarray(state0).shape == (STATE_DIM,)

@@ -22,6 +22,7 @@ from baselines.kanayama import (
 )
 from baselines.nn_backstepping import NNGains, nn_forward, nn_weight_rates
 from baselines.wheel_pi import pi_step
+from nh_envs.dynamics.inputs import Inputs
 from nh_envs.dynamics.rigid import (
     generalized_force,
     shaft_friction,
@@ -238,7 +239,7 @@ def test_wheel_torques_and_wheel_space_inertia_of_the_input_matrix():
     p = get_robot("fierro_lewis").replace(viscous_friction=0.0, coulomb_friction=0.0)
     rng = np.random.default_rng(2)
     tau_r, tau_l, om_r, om_l = rng.normal(size=(4, 10))
-    q_v, q_w = generalized_force(tau_r, tau_l, om_r, om_l, 0.0, 0.0, p)
+    q_v, q_w = generalized_force(Inputs(tau_r, tau_l), om_r, om_l, p)
     np.testing.assert_allclose(wheel_torques(q_v, q_w, p), (tau_r, tau_l), rtol=1e-12)
     r, b = p.wheel_radius, p.half_track
     b_bar = np.array([[1.0, 1.0], [b, -b]]) / r

@@ -29,6 +29,7 @@ from baselines.dong_xu import (
 from baselines.estimation import EKFNoise, OdometryEKF, ekf_motion
 from baselines.slip_frenet import lookahead_coordinates, lookahead_frenet_rates
 from baselines.wheel_pi import WheelPIGains, pi_gains, pi_step
+from nh_envs.dynamics.inputs import Inputs
 from nh_envs.dynamics.rigid import accelerations
 from nh_envs.params import get_robot
 from nh_envs.sim.tasks import wrap_angle
@@ -47,7 +48,7 @@ def test_chained_form_dynamics_match_the_rigid_plant():
     x, y, th = rng.normal(size=(3, n)) * 2
     v, w = rng.normal(size=(2, n))
     tau_r, tau_l = rng.normal(size=(2, n)) * 5
-    vd, wd = accelerations(v, w, tau_r, tau_l, 0.0, 0.0, p, np)
+    vd, wd = accelerations(v, w, Inputs(tau_r, tau_l), p, np)
     _, x2, x3 = chained_state(x, y, th)
     u1, u2 = chained_inputs(v, w, x2)
     dx2 = u1 * x3

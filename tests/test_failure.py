@@ -27,6 +27,7 @@ from nh_envs.dynamics.bounds import (
     state_bounds,
     top_speed,
 )
+from nh_envs.dynamics.inputs import Inputs
 from nh_envs.env import NonholonomicEnv
 from nh_envs.params import PRESETS, ROBOT_RANGES, RobotParams, stack_params
 from nh_envs.references import Reference, RefSample, make_reference
@@ -147,7 +148,7 @@ def test_the_rigid_scalar_path_raises_where_numpy_gives_nan() -> None:
     """Why the single env catches: ``math.cos(inf)`` is a domain error."""
     s = (0.0, 0.0, math.inf, 0.0, 0.0, 0.0, 0.0)
     with pytest.raises(ValueError, match="math domain"):
-        rigid.step_components(s, 0.0, 0.0, 0.0, 0.0, P3DX, 0.02, 1, math)
+        rigid.step_components(s, Inputs(0.0, 0.0), P3DX, 0.02, 1, math)
     with np.errstate(invalid="ignore"):
         out = rigid.advance(np.array([s]), np.zeros((1, 2)), P3DX, 0.02, 1)
     assert not make_plant("rigid").is_valid(out, P3DX)[0]

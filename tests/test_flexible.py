@@ -12,6 +12,7 @@ from oracles import flexible_reference_solution
 from nh_envs.dynamics import flexible as fx
 from nh_envs.dynamics import rigid
 from nh_envs.dynamics.flexible import FlexibleParams, FlexiblePlant
+from nh_envs.dynamics.inputs import Inputs
 from nh_envs.dynamics.plant import RigidPlant, make_plant
 from nh_envs.params import PRESETS, stack_params
 
@@ -164,9 +165,7 @@ def test_slow_manifold_slip() -> None:
     # the state after step k was driven by tau[k]; skip the first 0.1 s (boundary layer)
     st = traj[6:]
     tq = tau[5:]
-    bar = np.stack(
-        fx.slow_manifold_slip(st[:, fx.U], st[:, fx.OM], tq[:, 0], tq[:, 1], P3DX, fp), 1
-    )
+    bar = np.stack(fx.slow_manifold_slip(st[:, fx.U], st[:, fx.OM], Inputs(*tq.T), P3DX, fp), 1)
     sim = slips(st)
     for c in range(3):
         big = np.abs(bar[:, c]) > 0.05 * np.max(np.abs(bar[:, c]))
@@ -188,11 +187,11 @@ def test_energy_balance_and_dissipation() -> None:
     tau = np.repeat(rng.uniform(-2, 2, size=(40, 2)), 50, axis=0)  # held 0.1 s each, 4 s
     for k in range(tau.shape[0]):
         z = s[0]
-        wheel, fric, contact, _ = fx.power_balance(*z[5:], *tau[k], p, fp)
+        wheel, fric, contact, _ = fx.power_balance(z[5:], Inputs(*tau[k]), p, fp)
         ke.append(fx.kinetic_energy(*z[5:], p))
         s_new, _ = plant.step(s, tau[k : k + 1], np.zeros((1, 2)), p, dt)
         z1 = s_new[0]
-        wheel1, fric1, contact1, _ = fx.power_balance(*z1[5:], *tau[k], p, fp)
+        wheel1, fric1, contact1, _ = fx.power_balance(z1[5:], Inputs(*tau[k]), p, fp)
         power.append(0.5 * dt * ((wheel - fric - contact) + (wheel1 - fric1 - contact1)))
         dissip.append(0.5 * dt * (contact + contact1))
         assert contact >= 0.0 and contact1 >= 0.0
@@ -208,7 +207,7 @@ def test_energy_balance_and_dissipation() -> None:
     z = rng.normal(size=(5, 1000))
     for grip in (None, 0.1):
         q = FlexibleParams(epsilon=1e-3, grip=grip)
-        assert np.all(fx.contact_dissipation(*z, P3DX, q) >= 0.0)
+        assert np.all(fx.contact_dissipation(z, P3DX, q) >= 0.0)
 
 
 # -- robustness ---------------------------------------------------------------------------------
@@ -347,7 +346,7 @@ def test_helpers_numbers() -> None:
     w, s_r, s_l = fx.slip_velocities(1.0, 0.01, 0.5, 10.0, 10.0, p)
     assert (w, s_r, s_l) == pytest.approx((0.01, 0.17, -0.07))
     fp = FlexibleParams(epsilon=1e-3)
-    fxr, fyr, fxl, fyl = fx.contact_forces(1.0, 0.01, 0.5, 10.0, 10.0, p, fp, math)
+    fxr, fyr, fxl, fyl = fx.contact_forces((1.0, 0.01, 0.5, 10.0, 10.0), p, fp, math)
     v_r = math.sqrt(1.12**2 + 0.01**2 + 0.01**2)
     assert fxr == pytest.approx(-0.17 / (1e-3 * v_r))
     assert fyr == pytest.approx(-0.01 / (1e-3 * v_r))
@@ -361,7 +360,7 @@ def test_helpers_numbers() -> None:
     assert sd == pytest.approx(1.0 / 0.9) and dd == 0.0 and ad == pytest.approx(0.5 - 0.5 / 0.9)
     # slow manifold: a steady turn v = 1, ω = 1 with the torques of the rigid model
     tr, tl = rigid.inverse_dynamics(1.0, 1.0, 0.0, 0.0, p, m=math)
-    w_bar, sr_bar, sl_bar = fx.slow_manifold_slip(1.0, 1.0, tr, tl, p, fp, m=math)
+    w_bar, sr_bar, sl_bar = fx.slow_manifold_slip(1.0, 1.0, Inputs(tr, tl), p, fp, m=math)
     v_r, v_l = fx.wheel_centre_speeds(1.0, 0.0, 1.0, p, 0.01, math)
     assert w_bar == pytest.approx(-1e-3 * p.mass / (1 / v_r + 1 / v_l))
     assert sr_bar == pytest.approx(0.0, abs=1e-15) and sl_bar == pytest.approx(0.0, abs=1e-15)

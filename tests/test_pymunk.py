@@ -14,6 +14,7 @@ import pytest
 
 import nh_envs  # noqa: F401  (registers the ids)
 from nh_envs.dynamics import flexible, make_plant, rigid
+from nh_envs.dynamics.inputs import Inputs
 from nh_envs.env import NonholonomicEnv
 from nh_envs.params import get_robot, stack_params
 from nh_envs.registration import ENV_IDS
@@ -238,7 +239,7 @@ def test_full_torque_spin_matches_rigid_at_high_grip():
     work = _spin_moment(p) * _trapezoid(om)
     assert rigid.kinetic_energy(v[-1], om[-1], p) == pytest.approx(work, rel=2e-4)
     # the lateral acceleration the constraint must supply: 447 g at its peak
-    _, om_dot = rigid.accelerations(v, om, p.torque_limit, -p.torque_limit, 0.0, 0.0, p)
+    _, om_dot = rigid.accelerations(v, om, Inputs(p.torque_limit, -p.torque_limit), p)
     demand = np.max(np.abs(v * om + p.com_offset * om_dot)) / g
     assert 440.0 < demand < 455.0
 

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from oracles import rigid_reference_solution
 
 from nh_envs.dynamics import rigid
+from nh_envs.dynamics.inputs import Inputs
 from nh_envs.dynamics.plant import RigidPlant, make_plant
 from nh_envs.params import PRESETS, get_robot, stack_params
 
@@ -94,7 +95,7 @@ def test_inverse_dynamics_roundtrip():
     p = FL.replace(viscous_friction=0.02, coulomb_friction=0.1, wheel_inertia=0.01)
     v, w, vd, wd = 0.3, -0.4, 0.7, 1.1
     tr, tl = rigid.inverse_dynamics(v, w, vd, wd, p, m=math)
-    got = rigid.accelerations(v, w, tr, tl, 0.0, 0.0, p, math)
+    got = rigid.accelerations(v, w, Inputs(tr, tl), p, math)
     assert got == pytest.approx((vd, wd), rel=1e-12)
 
 

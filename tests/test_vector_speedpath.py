@@ -13,6 +13,7 @@ import pytest
 
 import nh_envs  # noqa: F401
 from nh_envs.dynamics import rigid
+from nh_envs.dynamics.inputs import Inputs
 from nh_envs.params import get_robot
 from nh_envs.references import REFERENCES, make_reference
 from nh_envs.references.table import MAX_TABLE_STEPS, TabulatedReference, tabulable
@@ -138,9 +139,7 @@ def test_stacked_rk4_is_the_per_component_rk4():
             s = rng.normal(size=(n, 7))
             tau = rigid.saturate(rng.uniform(-3, 3, (n, 2)), robot)
             d = rng.normal(size=(n, 2))
-            comp = rigid.step_components(
-                tuple(s.T), tau[:, 0], tau[:, 1], d[:, 0], d[:, 1], robot, DT, n_sub, np
-            )
+            comp = rigid.step_components(tuple(s.T), Inputs(*tau.T, *d.T), robot, DT, n_sub, np)
             np.testing.assert_array_equal(
                 rigid.advance(s, tau, robot, DT, n_sub, d), np.stack(comp, axis=-1)
             )

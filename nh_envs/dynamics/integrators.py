@@ -2,7 +2,9 @@
 
 A state is a tuple of components; each component is a Python float (the single-env scalar
 fast path) or an ``(N,)`` array (the batched path). The same code serves both, so the two
-paths agree to round-off (tested).
+paths agree to round-off (tested). The right-hand side takes the state as one value,
+``f(s, *args)`` (a sequence of components: the stages are lists), and returns its
+components' rates as a tuple.
 """
 
 from __future__ import annotations
@@ -16,11 +18,11 @@ Components = tuple[Any, ...]
 
 
 def rk4(f: Callable[..., Components], s: Components, h: float, *args: Any) -> Components:
-    """One classical Runge-Kutta step of ``ṡ = f(*s, *args)`` (order 4)."""
-    k1 = f(*s, *args)
-    k2 = f(*[si + 0.5 * h * ki for si, ki in zip(s, k1)], *args)
-    k3 = f(*[si + 0.5 * h * ki for si, ki in zip(s, k2)], *args)
-    k4 = f(*[si + h * ki for si, ki in zip(s, k3)], *args)
+    """One classical Runge-Kutta step of ``ṡ = f(s, *args)`` (order 4)."""
+    k1 = f(s, *args)
+    k2 = f([si + 0.5 * h * ki for si, ki in zip(s, k1)], *args)
+    k3 = f([si + 0.5 * h * ki for si, ki in zip(s, k2)], *args)
+    k4 = f([si + h * ki for si, ki in zip(s, k3)], *args)
     h6 = h / 6.0
     return tuple(si + h6 * (a + 2.0 * b + 2.0 * c + d) for si, a, b, c, d in zip(s, k1, k2, k3, k4))
 

@@ -61,6 +61,7 @@ from ..params import Robot
 from ..validation import integer
 from . import rigid
 from .bounds import StateBounds, limit_row, state_bounds
+from .inputs import Inputs
 
 __all__ = [
     "NO_EVENTS",
@@ -314,10 +315,8 @@ class RigidPlant(Plant):
     def _advance_scalar(
         self, s: ScalarState, tau: Pair, disturbance: Pair, robot: Robot, dt: float, n_sub: int
     ) -> ScalarStep:
-        out = rigid.step_components(
-            s, tau[0], tau[1], disturbance[0], disturbance[1], robot, dt, n_sub, math
-        )
-        return out, NO_EVENTS
+        u = Inputs(tau[0], tau[1], disturbance[0], disturbance[1])
+        return rigid.step_components(s, u, robot, dt, n_sub, math), NO_EVENTS
 
     def observe_scalar(self, s: tuple[float, ...], robot: Robot) -> tuple[float, ...]:
         v, w = s[rigid.V], s[rigid.W]

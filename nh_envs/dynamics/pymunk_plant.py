@@ -117,6 +117,7 @@ from ..params import Robot
 from ..validation import positive
 from . import rigid
 from .flexible import FlexibleParams
+from .inputs import Inputs
 from .obstacles import DEFAULT_ARENA, Obstacle, footprint_size, parse_arena, parse_obstacles
 from .plant import BatchStep, Events, Pair, Plant, Rows, ScalarState, ScalarStep, measured
 from .tyre import Row, contact_impulse, row_params
@@ -350,13 +351,11 @@ class PymunkPlant(Plant):
             body.angular_velocity = om
 
     def _step_row(
-        self, i: int, s: ScalarState, tau: Pair, disturbance: Pair, p: Row, dt: float, n_sub: int
+        self, i: int, s: ScalarState, inputs: Inputs, p: Row, dt: float, n_sub: int
     ) -> tuple[ScalarState, bool]:
-        """Row ``i``'s step in its own world: the torques ``tau`` (saturated) and the
-        disturbance ``(d_v, d_ω)`` held over ``n_sub`` substeps; the new state and whether the
+        """Row ``i``'s step in its own world: the ``inputs`` (torques saturated, and the
+        disturbance ``(d_v, d_ω)``) held over ``n_sub`` substeps; the new state and whether the
         robot touched anything."""
-        tau_r, tau_l = tau
-        d_v, d_w = disturbance
         wld = self._world(i, p)
         body = wld.body
         assert body is not None
@@ -395,9 +394,7 @@ class PymunkPlant(Plant):
             u = c * vx + sn * vy
             w = -sn * vx + c * vy - a * om  # lateral velocity of P0
             tilt = 0.5 * (th - th0)  # the axle at mid-substep, seen from its end pose
-            u, w, om = contact_impulse(
-                u, w, om, om_r, om_l, tau_r, tau_l, d_v, d_w, p, j_max, h, tilt
-            )
+            u, w, om = contact_impulse((u, w, om), (om_r, om_l), inputs, p, j_max, h, tilt)
             wa = w + a * om
             if fast:
                 set_v(cb, (c * u - sn * wa, sn * u + c * wa))
@@ -419,15 +416,13 @@ class PymunkPlant(Plant):
         flags = np.zeros(n, dtype=bool)
         for i in range(n):
             p = self._params(robot, i)
-            row, flags[i] = self._step_row(
-                i,
-                tuple(state[i].tolist()),
-                (float(tau[i, 0]), float(tau[i, 1])),
-                (float(disturbance[i, 0]), float(disturbance[i, 1])),
-                p,
-                dt,
-                n_sub,
+            inputs = Inputs(
+                float(tau[i, 0]),
+                float(tau[i, 1]),
+                float(disturbance[i, 0]),
+                float(disturbance[i, 1]),
             )
+            row, flags[i] = self._step_row(i, tuple(state[i].tolist()), inputs, p, dt, n_sub)
             out[i] = row
         return out, {"collision": flags}
 
@@ -441,7 +436,8 @@ class PymunkPlant(Plant):
         self, s: ScalarState, tau: Pair, disturbance: Pair, robot: Robot, dt: float, n_sub: int
     ) -> ScalarStep:
         p = self._params(robot, 0)
-        out, touched = self._step_row(0, s, tau, disturbance, p, dt, n_sub)
+        inputs = Inputs(tau[0], tau[1], disturbance[0], disturbance[1])
+        out, touched = self._step_row(0, s, inputs, p, dt, n_sub)
         return out, {"collision": touched}
 
     def observe_scalar(self, s: tuple[float, ...], robot: Robot) -> tuple[float, ...]:

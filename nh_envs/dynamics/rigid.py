@@ -27,12 +27,14 @@ vector env run the same formulas.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from types import ModuleType
 from typing import Any
 
 import numpy as np
 
 from ..params import Robot, ShaftFrictionParams
+from .inputs import Inputs
 from .integrators import rk4_substeps
 
 __all__ = [
@@ -120,9 +122,11 @@ def saturate_scalar(torque: tuple[float, float], p: Robot) -> tuple[float, float
 
 
 def generalized_force(
-    tau_r: Any, tau_l: Any, om_r: Any, om_l: Any, d_v: Any, d_w: Any, p: Robot, m: ModuleType = np
+    inputs: Inputs, om_r: Any, om_l: Any, p: Robot, m: ModuleType = np
 ) -> tuple[Any, Any]:
-    """Q = B̄ (τ − τ_f(Ω)) + τ_d: (force along the heading [N], yaw moment [N m])."""
+    """Q = B̄ (τ − τ_f(Ω)) + τ_d: (force along the heading [N], yaw moment [N m]), with the
+    inputs ``inputs = (τR, τL, d_v, d_ω)`` and the wheel speeds ``Ω``."""
+    tau_r, tau_l, d_v, d_w = inputs
     net_r = tau_r - shaft_friction(om_r, p, m)
     net_l = tau_l - shaft_friction(om_l, p, m)
     return (net_r + net_l) / p.wheel_radius + d_v, p.half_track * (
@@ -130,9 +134,7 @@ def generalized_force(
     ) / p.wheel_radius + d_w
 
 
-def accelerations(
-    v: Any, w: Any, tau_r: Any, tau_l: Any, d_v: Any, d_w: Any, p: Robot, m: ModuleType = np
-) -> tuple[Any, Any]:
+def accelerations(v: Any, w: Any, inputs: Inputs, p: Robot, m: ModuleType = np) -> tuple[Any, Any]:
     """ν̇ = M̄⁻¹ (B̄ τ + τ_d − C(ν) ν − F(ν)) (Fierro & Lewis (1997), eq. (11), written
     out in docs/models.md "Rigid model")::
 
@@ -140,50 +142,38 @@ def accelerations(
     (I_G + m a² + 2b²I_w/r²) ω̇ + m a v ω = b(τR − τL − τ_f,R + τ_f,L)/r + d_ω
     """
     om_r, om_l = wheel_speeds(v, w, p)
-    return _accelerations(v, w, om_r, om_l, tau_r, tau_l, d_v, d_w, p, m)
+    return _accelerations(v, w, om_r, om_l, inputs, p, m)
 
 
 def _accelerations(
-    v: Any,
-    w: Any,
-    om_r: Any,
-    om_l: Any,
-    tau_r: Any,
-    tau_l: Any,
-    d_v: Any,
-    d_w: Any,
-    p: Robot,
-    m: ModuleType,
+    v: Any, w: Any, om_r: Any, om_l: Any, inputs: Inputs, p: Robot, m: ModuleType
 ) -> tuple[Any, Any]:
     """:func:`accelerations` with the wheel speeds already known (the hot path)."""
-    q_v, q_w = generalized_force(tau_r, tau_l, om_r, om_l, d_v, d_w, p, m)
+    q_v, q_w = generalized_force(inputs, om_r, om_l, p, m)
     ma = p.mass * p.com_offset
     return (q_v + ma * w * w) / p.mass_eff, (q_w - ma * v * w) / p.inertia_eff
 
 
 def derivatives(
-    x: Any,
-    y: Any,
-    th: Any,
-    phr: Any,
-    phl: Any,
-    v: Any,
-    w: Any,
-    tau_r: Any,
-    tau_l: Any,
-    d_v: Any,
-    d_w: Any,
-    p: Robot,
-    m: ModuleType = np,
+    s: Sequence[Any] | np.ndarray, inputs: Inputs, p: Robot, m: ModuleType = np
 ) -> tuple[Any, ...]:
-    """ṡ for the state components ``(x, y, θ, φR, φL, v, ω)``."""
+    """ṡ for the state components ``s = (x, y, θ, φR, φL, v, ω)`` and the ``inputs``."""
+    x, y, th, phr, phl, v, w = s
     om_r, om_l = wheel_speeds(v, w, p)
-    vd, wd = _accelerations(v, w, om_r, om_l, tau_r, tau_l, d_v, d_w, p, m)
+    vd, wd = _accelerations(v, w, om_r, om_l, inputs, p, m)
     return (v * m.cos(th), v * m.sin(th), w, om_r, om_l, vd, wd)
 
 
 def inverse_dynamics(
-    v: Any, w: Any, vd: Any, wd: Any, p: Robot, d_v: Any = 0.0, d_w: Any = 0.0, m: ModuleType = np
+    v: Any,
+    w: Any,
+    vd: Any,
+    wd: Any,
+    p: Robot,
+    *,
+    d_v: Any = 0.0,
+    d_w: Any = 0.0,
+    m: ModuleType = np,
 ) -> tuple[Any, Any]:
     """τ = B̄⁻¹ [M̄ ν̇ + C(ν) ν + F(ν) − τ_d]: the torques that give the accelerations ν̇.
 
@@ -205,41 +195,19 @@ def kinetic_energy(v: Any, w: Any, p: Robot) -> Any:
 
 def rhs(state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, p: Robot) -> np.ndarray:
     """Batched ``ṡ = f(s, τ, τ_d)`` on arrays ``(N, 7), (N, 2), (N, 2) -> (N, 7)``."""
-    x, y, th, phr, phl, v, w = state.T
-    out = derivatives(
-        x,
-        y,
-        th,
-        phr,
-        phl,
-        v,
-        w,
-        torque[:, 0],
-        torque[:, 1],
-        disturbance[:, 0],
-        disturbance[:, 1],
-        p,
-        np,
-    )
-    return np.stack(out, axis=-1)
+    inputs = Inputs(torque[:, 0], torque[:, 1], disturbance[:, 0], disturbance[:, 1])
+    return np.stack(derivatives(state.T, inputs, p, np), axis=-1)
 
 
 def step_components(
-    s: tuple[Any, ...],
-    tau_r: Any,
-    tau_l: Any,
-    d_v: Any,
-    d_w: Any,
-    p: Robot,
-    dt: float,
-    n_sub: int,
-    m: ModuleType = np,
+    s: tuple[Any, ...], inputs: Inputs, p: Robot, dt: float, n_sub: int, m: ModuleType = np
 ) -> tuple[Any, ...]:
-    """Advance the component tuple ``s`` by ``dt`` with torques held (RK4, ``n_sub`` substeps).
+    """Advance the component tuple ``s`` by ``dt`` with the ``inputs`` held (RK4, ``n_sub``
+    substeps).
 
     Torques must already be saturated.
     """
-    return rk4_substeps(derivatives, s, dt, n_sub, tau_r, tau_l, d_v, d_w, p, m)
+    return rk4_substeps(derivatives, s, dt, n_sub, inputs, p, m)
 
 
 def advance(
@@ -258,16 +226,17 @@ def advance(
     element, so the same numbers, in a fraction of the numpy calls).
     """
     d = np.zeros_like(tau) if disturbance is None else np.asarray(disturbance, dtype=float)
-    (out,) = rk4_substeps(
-        _stacked_derivatives, (state.T,), dt, n_sub, tau[:, 0], tau[:, 1], d[:, 0], d[:, 1], p, np
-    )
+    inputs = Inputs(tau[:, 0], tau[:, 1], d[:, 0], d[:, 1])
+    (out,) = rk4_substeps(_stacked_derivatives, (state.T,), dt, n_sub, inputs, p, np)
     return out.T
 
 
-def _stacked_derivatives(s: np.ndarray, *args: Any) -> tuple[np.ndarray]:
-    """:func:`derivatives` of the ``(7, N)`` state ``s`` (one row per component) as a
-    1-tuple of the ``(7, N)`` derivative: the integrator's single component."""
-    return (np.array(derivatives(*s, *args)),)
+def _stacked_derivatives(
+    s: Sequence[np.ndarray], inputs: Inputs, p: Robot, m: ModuleType
+) -> tuple[np.ndarray]:
+    """:func:`derivatives` of the 1-tuple ``s`` of the ``(7, N)`` state (one row per
+    component) as a 1-tuple of the ``(7, N)`` derivative: the integrator's single component."""
+    return (np.array(derivatives(s[0], inputs, p, m)),)
 
 
 def step(

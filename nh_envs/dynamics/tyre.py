@@ -25,6 +25,7 @@ import numpy as np
 
 from ..params import Robot
 from . import rigid
+from .inputs import Inputs
 
 __all__ = ["Row", "ROW_FIELDS", "row_params", "contact_impulse"]
 
@@ -49,24 +50,22 @@ ROW_FIELDS = tuple(f.name for f in dataclasses.fields(Row))
 
 
 def contact_impulse(
-    u: float,
-    w: float,
-    om: float,
-    om_r: float,
-    om_l: float,
-    tau_r: float,
-    tau_l: float,
-    d_v: float,
-    d_w: float,
+    vel: tuple[float, float, float],
+    spins: tuple[float, float],
+    inputs: Inputs,
     p: Row,
     j_max: float,
     h: float,
     tilt: float = 0.0,
 ) -> tuple[float, float, float]:
     """The chassis velocities ``(u⁺, w⁺, ω⁺)`` after one wheel-contact impulse step (module
-    docstring): ``(u, w, ω)`` after the pymunk substep, ``Ω_i`` the wheel spins before it,
-    torques saturated, ``j_max = µ_f m g h`` the Coulomb limit of the lateral impulse,
-    ``tilt`` = δ the axle's turn from mid-substep to the end pose [rad]."""
+    docstring): ``vel = (u, w, ω)`` after the pymunk substep, ``spins = (ΩR, ΩL)`` the wheel
+    spins before it, ``inputs`` the torques (saturated) and the disturbance, ``j_max = µ_f m
+    g h`` the Coulomb limit of the lateral impulse, ``tilt`` = δ the axle's turn from
+    mid-substep to the end pose [rad]."""
+    u, w, om = vel
+    om_r, om_l = spins
+    tau_r, tau_l, d_v, d_w = inputs
     r, b, m, a = p.wheel_radius, p.half_track, p.mass, p.com_offset
     # shaft friction τ_f(Ω) and k_i = I_w + h ∂τ_f/∂Ω (linearly implicit)
     f_r = rigid.shaft_friction(om_r, p, math)

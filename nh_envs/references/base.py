@@ -167,7 +167,4 @@ class CurveReference(Reference):
     def _flat(self, t: Any, m: ModuleType) -> tuple[Any, ...]: ...
 
     def sample(self, t: Any, m: ModuleType = math) -> RefSample:
-        x, y, a1, a2, a3, a4, b1, b2, b3, b4, hint = self._flat(t, m)
-        return flat_output_sample(
-            a1, a2, a3, a4, b1, b2, b3, b4, x, y, m, -1.0 if self.reverse else 1.0, hint
-        )
+        return flat_output_sample(self._flat(t, m), m, -1.0 if self.reverse else 1.0)

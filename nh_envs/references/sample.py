@@ -17,6 +17,7 @@ arrays, and both give the same numbers.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from types import ModuleType
 from typing import Any
@@ -47,7 +48,11 @@ class RefSample:
     def __init__(
         self, x: Any, y: Any, theta: Any, v: Any, omega: Any, dv: Any, domega: Any, ddomega: Any
     ) -> None:
-        # hand-written: 2x faster than the generated frozen __init__ (hot path of the env)
+        """One positional parameter per field (eight, as the generated ``__init__`` of the
+        dataclass would take): this is the value's own constructor, not an argument list.
+
+        Hand-written: 2x faster than the generated frozen ``__init__`` (hot path of the env).
+        """
         _set(self, "x", x)
         _set(self, "y", y)
         _set(self, "theta", theta)
@@ -59,24 +64,14 @@ class RefSample:
 
 
 def flat_output_sample(
-    dx1: Any,
-    dx2: Any,
-    dx3: Any,
-    dx4: Any,
-    dy1: Any,
-    dy2: Any,
-    dy3: Any,
-    dy4: Any,
-    x: Any,
-    y: Any,
-    m: ModuleType = math,
-    direction: float = 1.0,
-    theta_hint: Any = None,
+    flat: Sequence[Any], m: ModuleType = math, direction: float = 1.0
 ) -> RefSample:
     """The unicycle state and its derivatives from the flat output's derivatives.
 
-    ``dxk``, ``dyk`` are the k-th time derivatives of ``x_r(t)``, ``y_r(t)``; ``x``, ``y`` the
-    position. Requires ``|ṗ| > 0``. ``direction = −1`` gives a reversing reference (the robot
+    ``flat = (x, y, ẋ, ẍ, x⃛, x⁽⁴⁾, ẏ, ÿ, y⃛, y⁽⁴⁾, theta_hint)`` (what a curve's ``_flat``
+    gives, :class:`~nh_envs.references.base.CurveReference`): the position, the 1st to 4th
+    time derivatives ``dxk``, ``dyk`` of ``x_r(t)``, ``y_r(t)``, and a hint of the tangent
+    angle (or None). Requires ``|ṗ| > 0``. ``direction = −1`` gives a reversing reference (the robot
     drives backwards along the same curve): ``v`` and ``v̇`` change sign and ``θ`` gains π;
     ``ω`` and its derivatives are unchanged. ``theta_hint`` (float or array) is any value
     within π of the continuous tangent angle ``atan2(ẏ, ẋ)``; the result is the branch of
@@ -99,6 +94,7 @@ def flat_output_sample(
         q̇ ω + q ω̇ = ċ             ⇒  ω̇ = (ċ − 2 d ω)/q
         q̇ ω̇ + q ω̈ = c̈ − 2 ḋ ω − 2 d ω̇   ⇒  ω̈ = (c̈ − 2 ḋ ω − 4 d ω̇)/q.
     """
+    x, y, dx1, dx2, dx3, dx4, dy1, dy2, dy3, dy4, theta_hint = flat
     q = dx1 * dx1 + dy1 * dy1
     d = dx1 * dx2 + dy1 * dy2
     c = dx1 * dy2 - dy1 * dx2

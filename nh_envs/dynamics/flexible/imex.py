@@ -56,20 +56,24 @@ onto ``ker H`` removes ``Hᵀλ``, leaving RK4 on the reduced (rigid) equations 
 momenta ``p = Nᵀ M ν5 = M̄ (v, ω)``. The step equals ``rigid.step`` to round-off (tested),
 and for small ε the step is an O(ε) perturbation of it (Tikhonov, tested).
 
-The substep below is the tableau *unrolled*: each stage's right-hand side is written with the
-tableau's non-zero coefficients, grouped as shown, rather than by a loop over the arrays (a
-loop would reorder the floating-point sums, and the scalar fast path would pay for it).
+The substep below writes each stage's right-hand side with the tableau's non-zero
+coefficients, grouped as shown, rather than as a generic sum over the tableau's arrays (that
+would reorder the floating-point sums, and the scalar fast path would pay for it). Stages 2-4
+share one form, ``R_i = M ν_n + h c_i f_{i−1}`` with ``a^I_ii = c_i``, and run as one loop over
+``c``; stage 5 (the RK4 weights and the implicit corrections) is written out.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from types import ModuleType
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
 from ...params import Robot
 from .. import rigid
+from ..inputs import Inputs
 from .model import (
     D0,
     G0,
@@ -85,18 +89,11 @@ __all__ = ["step_components", "advance", "step"]
 
 
 def _substep(
-    s: tuple[Any, ...],
-    tau_r: Any,
-    tau_l: Any,
-    d_v: Any,
-    d_w: Any,
-    p: Robot,
-    fp: FlexibleParams,
-    h: float,
-    m: ModuleType,
+    s: Sequence[Any], inputs: Inputs, p: Robot, fp: FlexibleParams, h: float, m: ModuleType
 ) -> tuple[Any, ...]:
-    """One IMEX substep of size ``h`` (module docstring), unrolled. Components in and out."""
+    """One IMEX substep of size ``h`` (module docstring). Components in and out."""
     x, y, th, phr, phl, u, w, om, omr, oml = s
+    tau_r, tau_l, d_v, d_w = inputs
     mass, a, b, r, iw = p.mass, p.com_offset, p.half_track, p.wheel_radius, p.wheel_inertia
     ma = mass * a
     i0 = p.inertia + ma * a
@@ -110,26 +107,20 @@ def _substep(
     sqrt = m.sqrt
 
     def solve(
-        ru: Any,
-        rw: Any,
-        ro: Any,
-        r_r: Any,
-        r_l: Any,
-        g: float,
-        su: Any,
-        sw: Any,
-        so: Any,
-        sr: Any,
-        sl: Any,
-    ) -> tuple[Any, ...]:
-        # compliance frozen at the previous stage (su, sw, so, sr, sl)
+        rhs: Sequence[Any], g: float, prev: Sequence[Any]
+    ) -> tuple[tuple[Any, ...], tuple[Any, Any, Any]]:
+        """The stage's velocities ``V_i = (u, w, ω, ΩR, ΩL)`` and contact forces
+        ``λ_i = (λ^w, λ^x_R, λ^x_L)`` from ``R_i = rhs`` and ``h a^I_ii = g``, the compliance
+        frozen at the previous stage's velocities ``prev``."""
+        ru, rw, ro, r_r, r_l = rhs
+        su, sw, so, sr, sl = prev
         vr_ = su + b * so
         vl_ = su - b * so
         base = sw * sw + delta2
         v_r = sqrt(vr_ * vr_ + base)
         v_l = sqrt(vl_ * vl_ + base)
         if grip:
-            gr, gl = grip_factors(vr_ - r * sr, vl_ - r * sl, sw, v_r, v_l, p, fp, m)
+            gr, gl = grip_factors((sw, vr_ - r * sr, vl_ - r * sl), (v_r, v_l), p, fp, m)
             e_r = eps * v_r / (G0 * gr)
             e_l = eps * v_l / (G0 * gl)
             c_w = eps / (D0 * (gr / v_r + gl / v_l))
@@ -166,14 +157,16 @@ def _substep(
         sr = (roll_r + e_r * lam_r) / r
         sl = (roll_l + e_l * lam_l) / r
         if massless:
-            v_r, v_l = wheel_centre_speeds(su, sw, so, p, fp.delta, m)
-            a_r, a_l = massless_wheel_speeds(su, so, v_r, v_l, tau_r, tau_l, p, fp, m)
+            centre = wheel_centre_speeds(su, sw, so, p, fp.delta, m)
+            a_r, a_l = massless_wheel_speeds(su, so, centre, inputs, p, fp, m)
             sr = chi * a_r + (1.0 - chi) * sr
             sl = chi * a_l + (1.0 - chi) * sl
-        return su, sw, so, sr, sl, lam_w, lam_r, lam_l
+        return (su, sw, so, sr, sl), (lam_w, lam_r, lam_l)
 
-    def forces(su: Any, sw: Any, so: Any, sr: Any, sl: Any) -> tuple[Any, ...]:
-        # explicit generalised forces f (momentum rates without the contact forces)
+    def forces(vel: Sequence[Any]) -> tuple[Any, ...]:
+        """The explicit generalised forces ``f`` (momentum rates without the contact forces)
+        at the stage velocities ``vel``."""
+        su, sw, so, sr, sl = vel
         if friction:
             f_r = tau_r - rigid.shaft_friction(sr, p, m)
             f_l = tau_l - rigid.shaft_friction(sl, p, m)
@@ -189,90 +182,46 @@ def _substep(
         return fu, -mass * so * su, fo, f_r, f_l
 
     # momenta of the state, M ν_n
-    m_u = mass * u
-    m_w = mass * w + ma * om
-    m_o = ma * w + i0 * om
-    m_r = iw * omr
-    m_l = iw * oml
+    mom = (mass * u, mass * w + ma * om, ma * w + i0 * om, iw * omr, iw * oml)
     if massless:
-        v_r, v_l = wheel_centre_speeds(u, w, om, p, fp.delta, m)
-        a_r, a_l = massless_wheel_speeds(u, om, v_r, v_l, tau_r, tau_l, p, fp, m)
+        centre = wheel_centre_speeds(u, w, om, p, fp.delta, m)
+        a_r, a_l = massless_wheel_speeds(u, om, centre, inputs, p, fp, m)
         omr = chi * a_r + (1.0 - chi) * omr
         oml = chi * a_l + (1.0 - chi) * oml
     hh = 0.5 * h
     # stage 1: the state
-    f1u, f1w, f1o, f1r, f1l = forces(u, w, om, omr, oml)
-    c1, s1 = m.cos(th), m.sin(th)
-    # stage 2: R = Mν + h/2 f1; a^I_22 = 1/2
-    u2, w2, o2, r2_, l2_, lw2, lr2, ll2 = solve(
-        m_u + hh * f1u,
-        m_w + hh * f1w,
-        m_o + hh * f1o,
-        m_r + hh * f1r,
-        m_l + hh * f1l,
-        hh,
-        u,
-        w,
-        om,
-        omr,
-        oml,
-    )
-    f2u, f2w, f2o, f2r, f2l = forces(u2, w2, o2, r2_, l2_)
-    th2 = th + hh * om
-    c2, s2 = m.cos(th2), m.sin(th2)
-    # stage 3: R = Mν + h/2 f2; a^I_33 = 1/2 (a^I_32 = 0)
-    u3, w3, o3, r3_, l3_, lw3, lr3, ll3 = solve(
-        m_u + hh * f2u,
-        m_w + hh * f2w,
-        m_o + hh * f2o,
-        m_r + hh * f2r,
-        m_l + hh * f2l,
-        hh,
-        u2,
-        w2,
-        o2,
-        r2_,
-        l2_,
-    )
-    f3u, f3w, f3o, f3r, f3l = forces(u3, w3, o3, r3_, l3_)
-    th3 = th + hh * o2
-    c3, s3 = m.cos(th3), m.sin(th3)
-    # stage 4: R = Mν + h f3; a^I_44 = 1
-    u4, w4, o4, r4_, l4_, lw4, lr4, ll4 = solve(
-        m_u + h * f3u,
-        m_w + h * f3w,
-        m_o + h * f3o,
-        m_r + h * f3r,
-        m_l + h * f3l,
-        h,
-        u3,
-        w3,
-        o3,
-        r3_,
-        l3_,
-    )
-    f4u, f4w, f4o, f4r, f4l = forces(u4, w4, o4, r4_, l4_)
-    th4 = th + h * o3
-    c4, s4 = m.cos(th4), m.sin(th4)
+    vel: list[Sequence[Any]] = [(u, w, om, omr, oml)]
+    f = [forces(vel[0])]
+    heading = [th]
+    lam = []
+    # stages 2-4: R = Mν + h a^E_i,i-1 f_{i-1}, with a^E_i,i-1 = a^I_ii = c_i = (½, ½, 1)
+    # (a^I_ij = 0 below the diagonal): each component is m_k + g f_k, as the unrolled
+    # tableau writes it, so the loop gives the same numbers
+    for g in (hh, hh, h):
+        prev = vel[-1]
+        v_i, lam_i = solve([mk + g * fk for mk, fk in zip(mom, f[-1])], g, prev)
+        heading.append(th + g * prev[2])  # θ at the stage: θ_n + h c_i ω_{i-1}
+        vel.append(v_i)
+        lam.append(lam_i)
+        f.append(forces(v_i))
     # stage 5: R = Mν + h Σ b_E f + h (½ Hᵀλ2 + ½ Hᵀλ3 − ½ Hᵀλ4); a^I_55 = 1/2
     h6, h3 = h / 6.0, h / 3.0
+    (lw2, lr2, ll2), (lw3, lr3, ll3), (lw4, lr4, ll4) = lam
     lw = hh * (lw2 + lw3 - lw4)
     lr = hh * (lr2 + lr3 - lr4)
     ll = hh * (ll2 + ll3 - ll4)
-    u5, w5, o5, r5_, l5_, _, _, _ = solve(
-        m_u + h6 * (f1u + f4u) + h3 * (f2u + f3u) + lr + ll,
-        m_w + h6 * (f1w + f4w) + h3 * (f2w + f3w) + lw,
-        m_o + h6 * (f1o + f4o) + h3 * (f2o + f3o) + b * (lr - ll),
-        m_r + h6 * (f1r + f4r) + h3 * (f2r + f3r) - r * lr,
-        m_l + h6 * (f1l + f4l) + h3 * (f2l + f3l) - r * ll,
+    ex_u, ex_w, ex_o, ex_r, ex_l = (  # the explicit part: RK4's weights b_E on the f_i
+        mk + h6 * (f1 + f4) + h3 * (f2 + f3) for mk, f1, f2, f3, f4 in zip(mom, *f)
+    )
+    (u5, w5, o5, r5_, l5_), _ = solve(
+        (ex_u + lr + ll, ex_w + lw, ex_o + b * (lr - ll), ex_r - r * lr, ex_l - r * ll),
         hh,
-        u4,
-        w4,
-        o4,
-        r4_,
-        l4_,
+        vel[3],
     )
     # pose and wheel angles: RK4 weights on the stage kinematics
+    _, (u2, w2, o2, r2_, l2_), (u3, w3, o3, r3_, l3_), (u4, w4, o4, r4_, l4_) = vel
+    c1, c2, c3, c4 = (m.cos(t) for t in heading)
+    s1, s2, s3, s4 = (m.sin(t) for t in heading)
     x = (
         x
         + h6 * (u * c1 - w * s1 + u4 * c4 - w4 * s4)
@@ -290,25 +239,23 @@ def _substep(
 
 
 def step_components(
-    s: tuple[Any, ...],
-    tau_r: Any,
-    tau_l: Any,
-    d_v: Any,
-    d_w: Any,
+    s: Sequence[Any],
+    inputs: Inputs,
     p: Robot,
     fp: FlexibleParams,
     dt: float,
     n_sub: int,
     m: ModuleType = np,
 ) -> tuple[Any, ...]:
-    """Advance the component tuple ``s`` by ``dt`` in ``n_sub`` IMEX substeps (torques held,
-    already saturated). Floats with ``m = math`` or ``(N,)`` arrays with ``numpy``."""
+    """Advance the component tuple ``s`` by ``dt`` in ``n_sub`` IMEX substeps (the inputs
+    held, the torques already saturated). Floats with ``m = math`` or ``(N,)`` arrays with
+    ``numpy``."""
     if n_sub < 1:
         raise ValueError(f"n_sub must be >= 1, got {n_sub}")
     h = dt / n_sub
     for _ in range(n_sub):
-        s = _substep(s, tau_r, tau_l, d_v, d_w, p, fp, h, m)
-    return s
+        s = _substep(s, inputs, p, fp, h, m)
+    return tuple(s)
 
 
 def advance(
@@ -322,8 +269,8 @@ def advance(
 ) -> np.ndarray:
     """Batched flexible step ``(N, 10) -> (N, 10)``, torques ``tau`` already saturated."""
     d = np.zeros_like(tau) if disturbance is None else np.asarray(disturbance, dtype=float)
-    out = cast(Any, step_components)(tuple(state.T), *tau.T, *d.T, p, fp, dt, n_sub, np)
-    return np.stack(out, axis=-1)
+    inputs = Inputs(tau[:, 0], tau[:, 1], d[:, 0], d[:, 1])
+    return np.stack(step_components(tuple(state.T), inputs, p, fp, dt, n_sub, np), axis=-1)
 
 
 def step(

@@ -52,15 +52,17 @@ with it on ε → 0 no longer gives the rigid model (the robot skids).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
 from ...params import Robot
 from ...validation import real
 from .. import rigid
+from ..inputs import Inputs
 
 __all__ = [
     "STATE_DIM",
@@ -194,14 +196,22 @@ def slip_velocities(
 
 
 def grip_factors(
-    s_r: Any, s_l: Any, w: Any, v_r: Any, v_l: Any, p: Robot, fp: FlexibleParams, m: ModuleType = np
+    sigma: Sequence[Any],
+    centre: Sequence[Any],
+    p: Robot,
+    fp: FlexibleParams,
+    m: ModuleType = np,
 ) -> tuple[Any, Any]:
-    """Friction-circle factors ``S_i = (1 + (|F_i,lin| / µ_f N_i)⁴)^(−1/4)`` (1 with grip off).
+    """Friction-circle factors ``S_i = (1 + (|F_i,lin| / µ_f N_i)⁴)^(−1/4)`` (1 with grip off),
+    from the slip ``sigma = (w, sR, sL)`` (:func:`slip_velocities`) and the wheel-centre
+    speeds ``centre = (V_R, V_L)`` (:func:`wheel_centre_speeds`).
 
     ``|F_i,lin|² = (G0² s_i² + D0² w²) / (ε V_i)²`` and ``N_i = m g / 2`` (module docstring).
     """
     if fp.grip is None:
         return 1.0, 1.0
+    w, s_r, s_l = sigma
+    v_r, v_l = centre
     fmax = fp.grip * p.mass * fp.g * 0.5
     k = 1.0 / (fp.epsilon * fmax) ** 2
     w2 = (D0 * w) ** 2
@@ -213,15 +223,15 @@ def grip_factors(
 def massless_wheel_speeds(
     u: Any,
     om: Any,
-    v_r: Any,
-    v_l: Any,
-    tau_r: Any,
-    tau_l: Any,
+    centre: Sequence[Any],
+    inputs: Inputs,
     p: Robot,
     fp: FlexibleParams,
     m: ModuleType = np,
 ) -> tuple[Any, Any]:
-    """Spin rates of massless wheels (I_w = 0), eliminated from the creep law (docs/models.md).
+    """Spin rates of massless wheels (I_w = 0), eliminated from the creep law (docs/models.md),
+    at the body velocities ``u, ω``, the wheel-centre speeds ``centre = (V_R, V_L)`` and the
+    torques of ``inputs``.
 
     ``F^x_i = (τ_i − τ_f,i(Ω_i))/r`` and ``r Ω_i = u ± bω + k_i (τ_i − τ_f,i(Ω_i))`` with
     ``k_i = ε V_i / (G0 r)``. Exact in closed form for viscous friction; with Coulomb friction
@@ -230,6 +240,8 @@ def massless_wheel_speeds(
     """
     r, b = p.wheel_radius, p.half_track
     cv, cc, osp = p.viscous_friction, p.coulomb_friction, p.coulomb_speed
+    v_r, v_l = centre
+    tau_r, tau_l = inputs[0], inputs[1]
     out = []
     for roll, vi, tau in ((u + b * om, v_r, tau_r), (u - b * om, v_l, tau_l)):
         k = fp.epsilon * vi / (G0 * r)
@@ -251,17 +263,10 @@ def massless_wheel_speeds(
 
 
 def contact_forces(
-    u: Any,
-    w: Any,
-    om: Any,
-    om_r: Any,
-    om_l: Any,
-    p: Robot,
-    fp: FlexibleParams,
-    m: ModuleType = np,
+    nu: Sequence[Any], p: Robot, fp: FlexibleParams, m: ModuleType = np
 ) -> tuple[Any, Any, Any, Any]:
-    """Creep forces ``(F^x_R, F^y_R, F^x_L, F^y_L)`` [N] in body axes (LAJD (2021), §2;
-    docs/models.md, "Flexible model").
+    """Creep forces ``(F^x_R, F^y_R, F^x_L, F^y_L)`` [N] in body axes at the body velocities
+    ``nu = ν5 = (u, w, ω, ΩR, ΩL)`` (LAJD (2021), §2; docs/models.md, "Flexible model").
 
     ``F^x_i = −S_i (G0/ε) s_i / V_i``, ``F^y_i = −S_i (D0/ε) w / V_i`` (``S_i`` =
     :func:`grip_factors`). Needs ε > 0 (at ε = 0 they are constraint forces: see
@@ -269,35 +274,30 @@ def contact_forces(
     speeds are eliminated (:func:`massless_wheel_speeds` needs the torques, so this function
     assumes they are already consistent, as in any state the plant returns).
     """
-    v_r, v_l = wheel_centre_speeds(u, w, om, p, fp.delta, m)
-    _, s_r, s_l = slip_velocities(u, w, om, om_r, om_l, p)
-    g_r, g_l = grip_factors(s_r, s_l, w, v_r, v_l, p, fp, m)
+    u, w, om, om_r, om_l = nu
+    centre = v_r, v_l = wheel_centre_speeds(u, w, om, p, fp.delta, m)
+    sigma = _, s_r, s_l = slip_velocities(u, w, om, om_r, om_l, p)
+    g_r, g_l = grip_factors(sigma, centre, p, fp, m)
     k_r = g_r / (fp.epsilon * v_r)
     k_l = g_l / (fp.epsilon * v_l)
     return -G0 * k_r * s_r, -D0 * k_r * w, -G0 * k_l * s_l, -D0 * k_l * w
 
 
 def _spin_and_forces(
-    u: Any,
-    w: Any,
-    om: Any,
-    om_r: Any,
-    om_l: Any,
-    tau_r: Any,
-    tau_l: Any,
-    p: Robot,
-    fp: FlexibleParams,
-    m: ModuleType,
+    nu: Sequence[Any], inputs: Inputs, p: Robot, fp: FlexibleParams, m: ModuleType
 ) -> tuple[Any, Any, Any, Any, Any, Any]:
-    """``(ΩR, ΩL, F^x_R, F^y_R, F^x_L, F^y_L)`` with massless wheels eliminated."""
+    """``(ΩR, ΩL, F^x_R, F^y_R, F^x_L, F^y_L)`` at ``nu = ν5`` with massless wheels
+    eliminated."""
+    u, w, om, om_r, om_l = nu
     chi = massless_indicator(p)
     if any_nonzero(chi):
-        v_r, v_l = wheel_centre_speeds(u, w, om, p, fp.delta, m)
-        a_r, a_l = massless_wheel_speeds(u, om, v_r, v_l, tau_r, tau_l, p, fp, m)
+        centre = wheel_centre_speeds(u, w, om, p, fp.delta, m)
+        a_r, a_l = massless_wheel_speeds(u, om, centre, inputs, p, fp, m)
         om_r = chi * a_r + (1.0 - chi) * om_r
         om_l = chi * a_l + (1.0 - chi) * om_l
-    fxr, fyr, fxl, fyl = contact_forces(u, w, om, om_r, om_l, p, fp, m)
+    fxr, fyr, fxl, fyl = contact_forces((u, w, om, om_r, om_l), p, fp, m)
     if any_nonzero(chi):
+        tau_r, tau_l = inputs[0], inputs[1]
         r = p.wheel_radius
         fxr_m = (tau_r - rigid.shaft_friction(om_r, p, m)) / r
         fxl_m = (tau_l - rigid.shaft_friction(om_l, p, m)) / r
@@ -307,35 +307,22 @@ def _spin_and_forces(
 
 
 def derivatives(
-    x: Any,
-    y: Any,
-    th: Any,
-    phr: Any,
-    phl: Any,
-    u: Any,
-    w: Any,
-    om: Any,
-    om_r: Any,
-    om_l: Any,
-    tau_r: Any,
-    tau_l: Any,
-    d_v: Any,
-    d_w: Any,
-    p: Robot,
-    fp: FlexibleParams,
-    m: ModuleType = np,
+    s: Sequence[Any] | np.ndarray, inputs: Inputs, p: Robot, fp: FlexibleParams, m: ModuleType = np
 ) -> tuple[Any, ...]:
-    """The continuous right-hand side ``ṡ`` (docs/models.md, the Newton-Euler equations
+    """The continuous right-hand side ``ṡ`` of the state components
+    ``s = (x, y, θ, φR, φL, u, w, ω, ΩR, ΩL)`` (docs/models.md, the Newton-Euler equations
     of the module docstring), ε > 0.
 
     The one formula behind the reference solutions (``solve_ivp``) and the energy checks.
     With ``I_w = 0`` the spin rates are eliminated; the returned ``Ω̇_i`` is then the rolling
     rate ``(u̇ ± bω̇)/r`` (Ω is an output there, recomputed from the state).
     """
+    x, y, th, phr, phl, u, w, om, om_r, om_l = s
+    tau_r, tau_l, d_v, d_w = inputs
     mass, a, b, r, iw = p.mass, p.com_offset, p.half_track, p.wheel_radius, p.wheel_inertia
     ma = mass * a
     i0 = p.inertia + ma * a
-    om_r, om_l, fxr, fyr, fxl, fyl = _spin_and_forces(u, w, om, om_r, om_l, tau_r, tau_l, p, fp, m)
+    om_r, om_l, fxr, fyr, fxl, fyl = _spin_and_forces((u, w, om, om_r, om_l), inputs, p, fp, m)
     ud = (d_v + fxr + fxl) / mass + om * w + a * om * om
     rw = fyr + fyl - mass * om * u  # m ẇ + m a ω̇
     ro = d_w + b * (fxr - fxl) - ma * om * u  # m a ẇ + I_0 ω̇
@@ -357,8 +344,8 @@ def rhs(
     state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, p: Robot, fp: FlexibleParams
 ) -> np.ndarray:
     """Batched ``ṡ = f(s, τ, τ_d)``: ``(N, 10), (N, 2), (N, 2) -> (N, 10)`` (ε > 0)."""
-    out = cast(Any, derivatives)(*state.T, *torque.T, *disturbance.T, p, fp, np)
-    return np.stack(out, axis=-1)
+    inputs = Inputs(torque[:, 0], torque[:, 1], disturbance[:, 0], disturbance[:, 1])
+    return np.stack(derivatives(state.T, inputs, p, fp, np), axis=-1)
 
 
 def kinetic_energy(u: Any, w: Any, om: Any, om_r: Any, om_l: Any, p: Robot) -> Any:
@@ -371,57 +358,41 @@ def kinetic_energy(u: Any, w: Any, om: Any, om_r: Any, om_l: Any, p: Robot) -> A
     )
 
 
-def contact_dissipation(
-    u: Any, w: Any, om: Any, om_r: Any, om_l: Any, p: Robot, fp: FlexibleParams, m: ModuleType = np
-) -> Any:
-    """Power dissipated by the contacts, ``−Σ_i (F^x_i s_i + F^y_i w)`` ≥ 0 [W] (docs/models.md,
-    "Flexible model": energy).
+def contact_dissipation(nu: Sequence[Any], p: Robot, fp: FlexibleParams, m: ModuleType = np) -> Any:
+    """Power dissipated by the contacts at ``nu = ν5 = (u, w, ω, ΩR, ΩL)``,
+    ``−Σ_i (F^x_i s_i + F^y_i w)`` ≥ 0 [W] (docs/models.md, "Flexible model": energy).
 
     Equals ``Σ_i S_i (G0 s_i² + D0 w²)/(ε V_i)``; non-negative for every state (S_i ≥ 0).
     """
-    fxr, fyr, fxl, fyl = contact_forces(u, w, om, om_r, om_l, p, fp, m)
+    u, w, om, om_r, om_l = nu
+    fxr, fyr, fxl, fyl = contact_forces(nu, p, fp, m)
     _, s_r, s_l = slip_velocities(u, w, om, om_r, om_l, p)
     return -(fxr * s_r + fxl * s_l + (fyr + fyl) * w)
 
 
 def power_balance(
-    u: Any,
-    w: Any,
-    om: Any,
-    om_r: Any,
-    om_l: Any,
-    tau_r: Any,
-    tau_l: Any,
-    p: Robot,
-    fp: FlexibleParams,
-    d_v: Any = 0.0,
-    d_w: Any = 0.0,
-    m: ModuleType = np,
+    nu: Sequence[Any], inputs: Inputs, p: Robot, fp: FlexibleParams, m: ModuleType = np
 ) -> tuple[Any, Any, Any, Any]:
     """``(wheel power τ·Ω, shaft friction power τ_f·Ω, contact dissipation, disturbance
-    power)`` [W]: ``d/dt kinetic_energy = wheel − friction − contact + disturbance``.
+    power)`` [W] at ``nu = ν5 = (u, w, ω, ΩR, ΩL)`` with the inputs
+    ``(τR, τL, d_v, d_ω)``: ``d/dt kinetic_energy = wheel − friction − contact +
+    disturbance``.
 
     With ``I_w = 0`` pass the eliminated spin rates (the plant's states carry them).
     """
+    u, w, om, om_r, om_l = nu
+    tau_r, tau_l, d_v, d_w = inputs
     fr = rigid.shaft_friction(om_r, p, m) * om_r + rigid.shaft_friction(om_l, p, m) * om_l
     return (
         tau_r * om_r + tau_l * om_l,
         fr,
-        contact_dissipation(u, w, om, om_r, om_l, p, fp, m),
+        contact_dissipation(nu, p, fp, m),
         d_v * u + d_w * om,
     )
 
 
 def slow_manifold_slip(
-    v: Any,
-    om: Any,
-    tau_r: Any,
-    tau_l: Any,
-    p: Robot,
-    fp: FlexibleParams,
-    d_v: Any = 0.0,
-    d_w: Any = 0.0,
-    m: ModuleType = np,
+    v: Any, om: Any, inputs: Inputs, p: Robot, fp: FlexibleParams, m: ModuleType = np
 ) -> tuple[Any, Any, Any]:
     """The quasi-steady slip ``µ̄ = (w̄, s̄R, s̄L)`` [m/s] on the slow manifold (LAJD (2021),
     §3.2; docs/models.md, "Flexible model").
@@ -432,13 +403,14 @@ def slow_manifold_slip(
         w̄   = −ε m (a ω̇ + v ω) / (D0 (1/V_R + 1/V_L))
         s̄_i = −ε λ^x_i V_i / G0,   λ^x_i = (τ_i − τ_f,i(Ω_i) − I_w Ω̇_i) / r
 
-    with ``Ω_i, Ω̇_i`` the rolling rates and ``V_i`` at ``w = 0``. Torques as applied
-    (saturate them first). The shaft friction term is included (docs/models.md writes it without
+    with ``Ω_i, Ω̇_i`` the rolling rates and ``V_i`` at ``w = 0``; ``inputs`` the torques as
+    applied (saturate them first) and the disturbance. The shaft friction term is included (docs/models.md writes it without
     friction). Grip is not modelled here: valid below the friction limit. The simulated slip
     approaches it to O(ε²) after the boundary layer (tested).
     """
     b, r = p.half_track, p.wheel_radius
-    vd, omd = rigid.accelerations(v, om, tau_r, tau_l, d_v, d_w, p, m)
+    tau_r, tau_l = inputs[0], inputs[1]
+    vd, omd = rigid.accelerations(v, om, inputs, p, m)
     om_r, om_l = rigid.wheel_speeds(v, om, p)
     v_r, v_l = wheel_centre_speeds(v, 0.0 * v, om, p, fp.delta, m)
     iw = p.wheel_inertia

@@ -20,6 +20,7 @@ import numpy as np
 
 from ...params import Robot
 from ..bounds import StateBounds
+from ..inputs import Inputs
 from ..plant import (
     NO_EVENTS,
     BatchStep,
@@ -98,9 +99,8 @@ class FlexiblePlant(Plant):
     def _advance_scalar(
         self, s: ScalarState, tau: Pair, disturbance: Pair, robot: Robot, dt: float, n_sub: int
     ) -> ScalarStep:
-        d_v, d_w = disturbance
-        out = step_components(s, tau[0], tau[1], d_v, d_w, robot, self.params, dt, n_sub, math)
-        return out, NO_EVENTS
+        inputs = Inputs(tau[0], tau[1], disturbance[0], disturbance[1])
+        return step_components(s, inputs, robot, self.params, dt, n_sub, math), NO_EVENTS
 
     def observe_scalar(self, s: tuple[float, ...], robot: Robot) -> tuple[float, ...]:
         u, w, om, om_r, om_l = s[U], s[WLAT], s[OM], s[OMR], s[OML]

@@ -1,0 +1,26 @@
+"""The inputs a plant holds over a step: the wheel torques and the generalised disturbance.
+
+Every model function of :mod:`nh_envs.dynamics` (rigid, flexible, the pymunk plant's tyre)
+takes them as one value, :class:`Inputs`, held over the step (zero-order hold).
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+__all__ = ["Inputs"]
+
+
+class Inputs(NamedTuple):
+    """``(τR, τL, d_v, d_ω)``, floats or ``(N,)`` arrays: the wheel torques and the
+    generalised disturbance τ_d of Fierro & Lewis (1997), eq. (11), held over a step.
+
+    Torques are saturated (``rigid.saturate``) where a function says so. A plain 4-tuple in
+    this order is accepted wherever an :class:`Inputs` is (the single env's fast path passes
+    one).
+    """
+
+    tau_r: Any  # right wheel torque τR [N m]
+    tau_l: Any  # left wheel torque τL [N m]
+    d_v: Any = 0.0  # disturbance force along the heading d_v [N]
+    d_w: Any = 0.0  # disturbance yaw moment d_ω [N m]
