@@ -20,9 +20,7 @@ if TYPE_CHECKING:
 class _Checkable(Protocol):
     """What :func:`check_feasible` needs of a reference (a :class:`Reference`)."""
 
-    def feasibility(
-        self, robot: Any, duration: Any, dt: Any, max_speed: Any, max_yaw_rate: Any
-    ) -> Feasibility: ...
+    def feasibility(self, robot: Any, *args: Any, **kwargs: Any) -> Feasibility: ...
 
 
 __all__ = ["Feasibility", "check_feasible"]
@@ -47,16 +45,11 @@ class Feasibility:
         return self.feasible
 
 
-def check_feasible(
-    reference: _Checkable,
-    robot: str | RobotParams,
-    duration: float | None = None,
-    dt: float = 0.01,
-    max_speed: float | None = None,
-    max_yaw_rate: float | None = None,
-) -> Feasibility:
-    """:meth:`Reference.feasibility`, warning (``UserWarning``) when infeasible."""
-    res = reference.feasibility(robot, duration, dt, max_speed, max_yaw_rate)
+def check_feasible(reference: _Checkable, robot: str | RobotParams, **options: Any) -> Feasibility:
+    """:meth:`Reference.feasibility <nh_envs.references.base.Reference.feasibility>` (its
+    keyword ``options``: ``duration``, ``dt``, ``max_speed``, ``max_yaw_rate``, with its
+    defaults), warning (``UserWarning``) when infeasible."""
+    res = reference.feasibility(robot, **options)
     if not res.feasible:
         warnings.warn(f"infeasible reference: {res.message}", UserWarning, stacklevel=2)
     return res

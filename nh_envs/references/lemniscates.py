@@ -38,6 +38,22 @@ def _constant_hint(ref: CurveReference, period: float, n: int = 4096) -> float:
     return 0.5 * (lo + hi)
 
 
+def _check_lap(ref: Lemniscate | FigureEight) -> None:
+    """Validate (and normalise) the ``scale``, ``period`` and ``centre`` of a figure-eight."""
+    cls = type(ref).__name__
+    _set(ref, "scale", real(f"{cls}.scale", ref.scale, lo=LENGTH_RANGE[0], hi=LENGTH_RANGE[1]))
+    _set(ref, "period", real(f"{cls}.period", ref.period, lo=PERIOD_RANGE[0], hi=PERIOD_RANGE[1]))
+    _set(ref, "centre", pair(f"{cls}.centre", ref.centre, lo=-COORD_BOUND, hi=COORD_BOUND))
+
+
+def _finish_lap(ref: Lemniscate | FigureEight) -> None:
+    """Validate ``reverse``, then set the lap rate ``_w = 2π/period`` and the constant
+    ``_hint`` (the curve's other fields validated first: the hint samples the curve)."""
+    _set(ref, "reverse", boolean(f"{type(ref).__name__}.reverse", ref.reverse))
+    _set(ref, "_w", _TWO_PI / ref.period)
+    _set(ref, "_hint", _constant_hint(ref, ref.period))
+
+
 @dataclass(frozen=True, slots=True)
 class Lemniscate(CurveReference):
     """Lemniscate of Gerono, one lap per ``period``::
@@ -59,22 +75,8 @@ class Lemniscate(CurveReference):
     _hint: float = field(default=0.0, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        _set(
-            self,
-            "scale",
-            real("Lemniscate.scale", self.scale, lo=LENGTH_RANGE[0], hi=LENGTH_RANGE[1]),
-        )
-        _set(
-            self,
-            "period",
-            real("Lemniscate.period", self.period, lo=PERIOD_RANGE[0], hi=PERIOD_RANGE[1]),
-        )
-        _set(
-            self, "centre", pair("Lemniscate.centre", self.centre, lo=-COORD_BOUND, hi=COORD_BOUND)
-        )
-        _set(self, "reverse", boolean("Lemniscate.reverse", self.reverse))
-        _set(self, "_w", _TWO_PI / self.period)
-        _set(self, "_hint", _constant_hint(self, self.period))
+        _check_lap(self)
+        _finish_lap(self)
 
     def position(self, t: Any, m: ModuleType = math) -> tuple[Any, Any]:
         tau = self._w * t
@@ -135,23 +137,9 @@ class FigureEight(CurveReference):
     _hint: float = field(default=0.0, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        _set(
-            self,
-            "scale",
-            real("FigureEight.scale", self.scale, lo=LENGTH_RANGE[0], hi=LENGTH_RANGE[1]),
-        )
-        _set(
-            self,
-            "period",
-            real("FigureEight.period", self.period, lo=PERIOD_RANGE[0], hi=PERIOD_RANGE[1]),
-        )
-        _set(
-            self, "centre", pair("FigureEight.centre", self.centre, lo=-COORD_BOUND, hi=COORD_BOUND)
-        )
+        _check_lap(self)
         _set(self, "aspect", real("FigureEight.aspect", self.aspect, lo=1e-3, hi=1e3))
-        _set(self, "reverse", boolean("FigureEight.reverse", self.reverse))
-        _set(self, "_w", _TWO_PI / self.period)
-        _set(self, "_hint", _constant_hint(self, self.period))
+        _finish_lap(self)
 
     def position(self, t: Any, m: ModuleType = math) -> tuple[Any, Any]:
         tau = self._w * t

@@ -96,6 +96,14 @@ def _names(key: str, value: Any) -> tuple[str, ...]:
     return tuple(items)
 
 
+def _choices(key: str, value: Any, valid: list[str]) -> tuple[str, ...]:
+    """A non-empty name or list of names, each one of ``valid``, as a tuple."""
+    names = _names(key, value)
+    if not names or sorted(set(names) - set(valid)):
+        raise ValueError(f"randomize[{key!r}] must be a non-empty list of {valid}, got {value!r}")
+    return names
+
+
 @dataclass(frozen=True, slots=True)
 class Randomization:
     """The validated ranges of ``randomize=`` (module docstring); ``None``: not randomized."""
@@ -125,14 +133,7 @@ class Randomization:
     def __post_init__(self) -> None:
         s = object.__setattr__
         if self.reference is not None:
-            refs = _names("reference", self.reference)
-            bad = sorted(set(refs) - set(FAMILIES))
-            if not refs or bad:
-                raise ValueError(
-                    f"randomize['reference'] must be a non-empty list of {list(FAMILIES)}, "
-                    f"got {self.reference!r}"
-                )
-            s(self, "reference", refs)
+            s(self, "reference", _choices("reference", self.reference, list(FAMILIES)))
         for key in (
             "speed",
             "radius",
@@ -176,16 +177,9 @@ class Randomization:
         hi_seed = integer("randomize['spline_seed'][1]", seeds[1], lo=lo_seed + 1, hi=2**63 - 1)
         s(self, "spline_seed", (lo_seed, hi_seed))
         if self.plant is not None:
-            plants = _names("plant", self.plant)
             from ..dynamics import PLANTS
 
-            bad = sorted(set(plants) - set(PLANTS))
-            if not plants or bad:
-                raise ValueError(
-                    f"randomize['plant'] must be a non-empty list of {sorted(PLANTS)}, "
-                    f"got {self.plant!r}"
-                )
-            s(self, "plant", plants)
+            s(self, "plant", _choices("plant", self.plant, sorted(PLANTS)))
 
     @classmethod
     def from_kwarg(cls, value: Mapping[str, Any] | Randomization) -> Randomization:

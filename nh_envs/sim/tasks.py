@@ -157,6 +157,22 @@ class TaskOut:
     dv: Any  # speed error (path following), else 0
 
 
+def _pose_errors(
+    ref: RefSample, pose: Sequence[Any], velocity: Sequence[Any], m: ModuleType
+) -> tuple[TaskOut, Any, Any]:
+    """The tracking errors of ``pose = (x, y, θ)`` to the sample ``ref``
+    (:func:`tracking_errors`, with ``cos θ``, ``sin θ`` computed once) as the
+    :class:`TaskOut` of tracking and parking: observation ``[e1, e2, sin e3, cos e3, v, ω]``,
+    distance ``‖(e1, e2)‖`` and heading error ``e3``; and ``cos θ``, ``sin θ``."""
+    x, y, th = pose
+    c, s = m.cos(th), m.sin(th)
+    e1, e2 = rotate_to_body(ref.x - x, ref.y - y, c, s)
+    e3 = wrap_angle(ref.theta - th, m)
+    dist = m.sqrt(e1 * e1 + e2 * e2)
+    obs = [e1, e2, m.sin(e3), m.cos(e3), velocity[0], velocity[1]]
+    return TaskOut(ref, [], obs, dist, e3, dist, 0.0), c, s
+
+
 class Task:
     """Base class. A task instance is immutable apart from ``memory`` (per-episode state)."""
 
@@ -225,20 +241,17 @@ class TrackingTask(Task):
     def evaluate(
         self, t: Any, pose: Sequence[Any], velocity: Sequence[Any], mem: Any, m: ModuleType
     ) -> TaskOut:
-        x, y, th = pose
-        v, omega = velocity[0], velocity[1]
         ref = self.reference.sample(t, m)
-        c, s = m.cos(th), m.sin(th)
-        e1, e2 = rotate_to_body(ref.x - x, ref.y - y, c, s)  # tracking_errors, cos/sin shared
-        e3 = wrap_angle(ref.theta - th, m)
-        obs = [e1, e2, m.sin(e3), m.cos(e3), v, omega, ref.v, ref.omega, ref.dv, ref.domega]
+        out, c, s = _pose_errors(ref, pose, velocity, m)
+        obs = out.obs
+        obs += (ref.v, ref.omega, ref.dv, ref.domega)
+        x, y = pose[0], pose[1]
         for h in LOOKAHEAD_TIMES:
             px, py = self.reference.position(t + h, m)
             bx, by = rotate_to_body(px - x, py - y, c, s)
             obs.append(bx)
             obs.append(by)
-        dist = m.sqrt(e1 * e1 + e2 * e2)
-        return TaskOut(ref, [], obs, dist, e3, dist, 0.0)
+        return out
 
 
 class ParkingTask(Task):
@@ -257,13 +270,7 @@ class ParkingTask(Task):
     def evaluate(
         self, t: Any, pose: Sequence[Any], velocity: Sequence[Any], mem: Any, m: ModuleType
     ) -> TaskOut:
-        x, y, th = pose
-        v, omega = velocity[0], velocity[1]
-        ref = self.target.sample(t, m)
-        e1, e2, e3 = tracking_errors(x, y, th, ref.x, ref.y, ref.theta, m)
-        dist = m.sqrt(e1 * e1 + e2 * e2)
-        obs = [e1, e2, m.sin(e3), m.cos(e3), v, omega]
-        return TaskOut(ref, [], obs, dist, e3, dist, 0.0)
+        return _pose_errors(self.target.sample(t, m), pose, velocity, m)[0]
 
 
 class PathFollowingTask(Task):
