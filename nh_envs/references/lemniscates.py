@@ -38,6 +38,13 @@ def _constant_hint(ref: CurveReference, period: float, n: int = 4096) -> float:
     return 0.5 * (lo + hi)
 
 
+def _lap_trig(w: float, t: Any, m: ModuleType) -> tuple[Any, Any, Any, Any]:
+    """``(sin τ, cos τ, sin 2τ, cos 2τ)`` at the lap angle ``τ = w t``."""
+    tau = w * t
+    s, c = m.sin(tau), m.cos(tau)
+    return s, c, 2.0 * s * c, c * c - s * s
+
+
 def _check_lap(ref: Lemniscate | FigureEight) -> None:
     """Validate (and normalise) the ``scale``, ``period`` and ``centre`` of a figure-eight."""
     cls = type(ref).__name__
@@ -85,9 +92,7 @@ class Lemniscate(CurveReference):
 
     def _flat(self, t: Any, m: ModuleType) -> tuple[Any, ...]:
         w, a = self._w, self.scale
-        tau = w * t
-        s, c = m.sin(tau), m.cos(tau)
-        s2, c2 = 2.0 * s * c, c * c - s * s
+        s, c, s2, c2 = _lap_trig(w, t, m)
         aw = a * w
         aw2 = aw * w
         aw3 = aw2 * w
@@ -150,9 +155,7 @@ class FigureEight(CurveReference):
     def _flat(self, t: Any, m: ModuleType) -> tuple[Any, ...]:
         w, a = self._w, self.scale
         b = self.aspect * a
-        tau = w * t
-        s, c = m.sin(tau), m.cos(tau)
-        s2, c2 = 2.0 * s * c, c * c - s * s
+        s, c, s2, c2 = _lap_trig(w, t, m)
         w2 = w * w
         w3 = w2 * w
         w4 = w3 * w
