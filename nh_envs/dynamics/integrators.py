@@ -18,13 +18,21 @@ Components = tuple[Any, ...]
 
 
 def rk4(f: Callable[..., Components], s: Components, h: float, *args: Any) -> Components:
-    """One classical Runge-Kutta step of ``ṡ = f(s, *args)`` (order 4)."""
+    """One classical Runge-Kutta step of ``ṡ = f(s, *args)`` (order 4).
+
+    ``hh = 0.5 * h`` is formed once: ``si + 0.5 * h * ki`` evaluates ``(0.5 * h) * ki``
+    anyway, so the stages are the same numbers; the stages and the result are built by list
+    comprehensions (cheaper than generator expressions on the single env's fast path).
+    """
     k1 = f(s, *args)
-    k2 = f([si + 0.5 * h * ki for si, ki in zip(s, k1)], *args)
-    k3 = f([si + 0.5 * h * ki for si, ki in zip(s, k2)], *args)
+    hh = 0.5 * h
+    k2 = f([si + hh * ki for si, ki in zip(s, k1)], *args)
+    k3 = f([si + hh * ki for si, ki in zip(s, k2)], *args)
     k4 = f([si + h * ki for si, ki in zip(s, k3)], *args)
     h6 = h / 6.0
-    return tuple(si + h6 * (a + 2.0 * b + 2.0 * c + d) for si, a, b, c, d in zip(s, k1, k2, k3, k4))
+    return tuple(
+        [si + h6 * (a + 2.0 * b + 2.0 * c + d) for si, a, b, c, d in zip(s, k1, k2, k3, k4)]
+    )
 
 
 def rk4_substeps(
