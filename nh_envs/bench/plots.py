@@ -26,6 +26,11 @@ __all__ = [
 
 _HINT = "pip install 'nh-envs[plots]'"
 
+#: one scenario's recorded series by policy name (each an ``EpisodeResult.series``)
+Series = Mapping[str, Mapping[str, np.ndarray]]
+#: a colour per policy name (:func:`policy_colors`); None: :func:`policy_colors` of the series
+Colors = Mapping[str, Any] | None
+
 
 def _mpl() -> tuple[Any, Any]:
     try:
@@ -61,12 +66,7 @@ def _thin(n: int, max_points: int = 4000) -> slice:
     return slice(None, None, max(1, int(math.ceil(n / max_points))))
 
 
-def plot_trajectories(
-    title: str,
-    series: Mapping[str, Mapping[str, np.ndarray]],
-    path: str,
-    colors: Mapping[str, Any] | None = None,
-) -> str:
+def plot_trajectories(title: str, series: Series, path: str, colors: Colors = None) -> str:
     """x-y paths of every policy over the reference (dashed black; parking: the target ★)."""
     fig = _figure((6.4, 5.6))
     ax = fig.add_subplot()
@@ -93,56 +93,61 @@ def plot_trajectories(
     return _save(fig, path)
 
 
-def plot_errors(
+def _plot_pair(
     title: str,
-    series: Mapping[str, Mapping[str, np.ndarray]],
+    series: Series,
     path: str,
-    colors: Mapping[str, Any] | None = None,
+    colors: Colors,
+    rows: Callable[[Mapping[str, np.ndarray]], tuple[np.ndarray, np.ndarray, np.ndarray]],
+    ylabels: tuple[str, str],
+    what: str,
+    *,
+    lw: float,
+    log_top: bool = False,
 ) -> str:
+    """Two panels against time, one line per policy: ``rows(s)`` gives ``(t, top, bottom)``
+    of a policy's series ``s``; the top panel on a log scale where ``log_top``."""
+    fig = _figure((7.5, 5.2))
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    colors = colors or policy_colors(list(series))
+    top = ax1.semilogy if log_top else ax1.plot
+    for name, s in series.items():
+        t, y1, y2 = rows(s)
+        sl = _thin(len(t))
+        top(t[sl], y1[sl], color=colors[name], lw=lw, label=name)
+        ax2.plot(t[sl], y2[sl], color=colors[name], lw=lw)
+    ax1.set_ylabel(ylabels[0])
+    ax2.set_ylabel(ylabels[1])
+    ax2.set_xlabel("t [s]")
+    ax1.set_title(f"{title}: {what}")
+    for ax in (ax1, ax2):
+        ax.grid(True, alpha=0.3)
+    ax1.legend(fontsize=7, loc="best")
+    return _save(fig, path)
+
+
+def plot_errors(title: str, series: Series, path: str, colors: Colors = None) -> str:
     """Position error (log scale) and heading error against time."""
-    fig = _figure((7.5, 5.2))
-    ax1, ax2 = fig.subplots(2, 1, sharex=True)
-    colors = colors or policy_colors(list(series))
-    for name, s in series.items():
-        t = s["time"]
-        sl = _thin(len(t))
-        ax1.semilogy(
-            t[sl], np.maximum(s["pos_err"][sl], 1e-9), color=colors[name], lw=1.1, label=name
-        )
-        ax2.plot(t[sl], s["heading_err"][sl], color=colors[name], lw=1.1)
-    ax1.set_ylabel("position error [m]")
-    ax2.set_ylabel("heading error [rad]")
-    ax2.set_xlabel("t [s]")
-    ax1.set_title(f"{title}: error against time")
-    for ax in (ax1, ax2):
-        ax.grid(True, alpha=0.3)
-    ax1.legend(fontsize=7, loc="best")
-    return _save(fig, path)
+
+    def rows(s: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return s["time"], np.maximum(s["pos_err"], 1e-9), s["heading_err"]
+
+    labels = ("position error [m]", "heading error [rad]")
+    return _plot_pair(
+        title, series, path, colors, rows, labels, "error against time", lw=1.1, log_top=True
+    )
 
 
-def plot_torques(
-    title: str,
-    series: Mapping[str, Mapping[str, np.ndarray]],
-    path: str,
-    colors: Mapping[str, Any] | None = None,
-) -> str:
+def plot_torques(title: str, series: Series, path: str, colors: Colors = None) -> str:
     """Applied wheel torques τR, τL against time."""
-    fig = _figure((7.5, 5.2))
-    ax1, ax2 = fig.subplots(2, 1, sharex=True)
-    colors = colors or policy_colors(list(series))
-    for name, s in series.items():
-        t, tau = s["time"][1:], s["torque"][1:]
-        sl = _thin(len(t))
-        ax1.plot(t[sl], tau[sl, 0], color=colors[name], lw=0.9, label=name)
-        ax2.plot(t[sl], tau[sl, 1], color=colors[name], lw=0.9)
-    ax1.set_ylabel("τ_R [N m]")
-    ax2.set_ylabel("τ_L [N m]")
-    ax2.set_xlabel("t [s]")
-    ax1.set_title(f"{title}: wheel torques")
-    for ax in (ax1, ax2):
-        ax.grid(True, alpha=0.3)
-    ax1.legend(fontsize=7, loc="best")
-    return _save(fig, path)
+
+    def rows(s: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        tau = s["torque"][1:]
+        return s["time"][1:], tau[:, 0], tau[:, 1]
+
+    return _plot_pair(
+        title, series, path, colors, rows, ("τ_R [N m]", "τ_L [N m]"), "wheel torques", lw=0.9
+    )
 
 
 def plot_bars(
