@@ -206,16 +206,7 @@ def _options(solver: str, max_iter: int, tol: float) -> dict[str, Any]:
     raise ValueError(f"unknown NLP solver {solver!r}")
 
 
-@lru_cache(maxsize=16)
-def build_problem(
-    robot: Any,
-    grid: tuple[float, ...],
-    n_sub: int,
-    weights: tuple[float, ...],
-    solver: str,
-    max_iter: int,
-    tol: float,
-) -> MPCProblem:
-    """The :class:`MPCProblem`, built once per process for a robot, grid and options (the
-    evaluator builds a fresh policy every episode: the symbolic set-up is not repeated)."""
-    return MPCProblem(robot, grid, n_sub, weights, solver, max_iter, tol)
+#: :class:`MPCProblem` of the same arguments, built once per process for a robot, grid and
+#: options (the evaluator builds a fresh policy every episode: the symbolic set-up is not
+#: repeated)
+build_problem = lru_cache(maxsize=16)(MPCProblem)
