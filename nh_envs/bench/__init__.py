@@ -13,28 +13,24 @@ benchmarked like the baselines and agents.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from functools import update_wrapper
 from typing import Any
 
-from ..evaluation import EVAL_SEED_BASE, EvalResult
+from ..evaluation import EvalResult
 from ..evaluation import evaluate as _evaluate
 from .policies import ENTRY_POINT_GROUP, all_policies, providers, resolve_policy
 
 __all__ = ["ENTRY_POINT_GROUP", "evaluate", "resolve_policy", "providers", "all_policies"]
 
 
-def evaluate(
-    policy: Any,
-    env_id: str,
-    env_kwargs: Mapping[str, Any] | None = None,
-    episodes: int = 10,
-    seed: int = EVAL_SEED_BASE,
-    n_jobs: int = 1,
-    **options: Any,
-) -> EvalResult:
-    """:func:`nh_envs.evaluation.evaluate`, where ``policy`` may also be the name of an
-    installed policy (a baseline, a shipped agent, a third-party one) or a path to a saved one;
-    ``options`` are that function's keyword arguments (``keep_series``, ``errors`` ...)."""
+def evaluate(policy: Any, *args: Any, **options: Any) -> EvalResult:
+    """:func:`nh_envs.evaluation.evaluate` (the same arguments), where ``policy`` may also be the
+    name of an installed policy (a baseline, a shipped agent, a third-party one) or a path to a
+    saved one."""
     if isinstance(policy, str) or hasattr(policy, "__fspath__"):
         policy = resolve_policy(policy)
-    return _evaluate(policy, env_id, env_kwargs, episodes, seed, n_jobs, **options)
+    return _evaluate(policy, *args, **options)
+
+
+# help() and inspect.signature show the core's arguments (through ``__wrapped__``)
+update_wrapper(evaluate, _evaluate, assigned=(), updated=())
