@@ -21,7 +21,7 @@ import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from numbers import Real
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
@@ -40,9 +40,15 @@ __all__ = [
     "choice",
     "known_keys",
     "real_fields",
+    "value_from",
     "output_dir",
     "file_name",
 ]
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+_V = TypeVar("_V", bound="DataclassInstance")
 
 #: characters that some filesystem refuses in a file name (POSIX: '/', NUL; Windows: the rest)
 _NOT_IN_FILE_NAMES = frozenset('/\\:*?"<>|')
@@ -262,6 +268,22 @@ def real_fields(
             nonneg(label, v)
         else:
             real(label, v)
+
+
+def value_from(cls: type[_V], source: Any, **given: Any) -> _V:
+    """The dataclass ``cls`` of ``given`` and, for its other fields, ``source``'s attributes of
+    the same names: a command's parsed options (an ``argparse.Namespace``) as a value, which
+    ``__post_init__`` then checks. A field neither given nor on ``source`` raises
+    ``AttributeError`` naming both."""
+    kw = dict(given)
+    for f in dataclasses.fields(cls):
+        if f.init and f.name not in kw:
+            if not hasattr(source, f.name):
+                raise AttributeError(
+                    f"{cls.__name__}.{f.name} is neither given nor an attribute of {source!r}"
+                )
+            kw[f.name] = getattr(source, f.name)
+    return cls(**kw)
 
 
 def _listing(names: Sequence[str], most: int = 6) -> str:

@@ -105,3 +105,22 @@ def test_a_card_of_an_unknown_task_is_refused_on_load(tmp_path):
     (d / "card.json").write_text(json.dumps(card))
     with pytest.raises(AgentLoadError, match=r"card\.json: unknown task 'flying'; choose one of"):
         load(d)
+
+
+def test_value_from_takes_the_given_fields_then_the_sources_and_names_a_missing_one():
+    import argparse
+    import dataclasses
+
+    from nh_envs.validation import value_from
+
+    @dataclasses.dataclass(frozen=True)
+    class Value:
+        a: int
+        b: int = 2
+        c: tuple[int, ...] = dataclasses.field(default=(), init=False)
+
+    ns = argparse.Namespace(a=1, b=5, c=(9,), extra="ignored")
+    assert value_from(Value, ns) == Value(a=1, b=5)
+    assert value_from(Value, ns, b=7) == Value(a=1, b=7)
+    with pytest.raises(AttributeError, match=r"Value\.b is neither given nor an attribute of"):
+        value_from(Value, argparse.Namespace(a=1))

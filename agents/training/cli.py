@@ -21,7 +21,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, NoReturn
 
-from nh_envs.validation import integer, real
+from nh_envs.validation import integer, real, value_from
 
 from ..wrappers.residual import MAX_SCALE
 from .algorithms import ALGOS
@@ -140,24 +140,12 @@ def _parse(argv: Sequence[str]) -> tuple[TrainArgs, argparse.Namespace]:
             out = f"runs/{ns.algo}_{task_of(ns.env)}_s{ns.seed}"
         except ValueError as exc:
             p.error(f"argument --env: {exc}")
-    args = TrainArgs(
-        algo=ns.algo,
-        env=ns.env,
+    args = value_from(
+        TrainArgs,
+        ns,
         env_kwargs=env_kwargs,
-        config=ns.config,
-        timesteps=ns.timesteps,
-        seed=ns.seed,
         out=out,
-        n_envs=ns.n_envs,
-        eval_freq=ns.eval_freq,
-        eval_episodes=ns.eval_episodes,
-        residual=ns.residual,
-        residual_scale=ns.residual_scale,
-        checkpoint_freq=ns.checkpoint_freq,
-        checkpoint_dir=ns.checkpoint_dir,
-        tensorboard=ns.tensorboard,
         progress_bar=not ns.no_progress,
-        name=ns.name,
         argv=tuple(argv),
     )
     return args, ns

@@ -7,6 +7,7 @@ import math
 import sys
 from collections.abc import Sequence
 
+from ...validation import value_from
 from .arguments import add_overwrite, nonneg_int, positive_float, positive_int
 from .common import CLIError
 
@@ -87,16 +88,8 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
             raise CLIError(f"--range {name} is given twice")
         ranges[name] = (lo, hi)
     scenarios = tuple(s for s in (args.scenarios or "").split(",") if s)
-    cfg = TuneConfig(
-        policy=args.policy,
-        suite=args.suite,
-        budget_cpu_min=args.budget_cpu_min,
-        seed=args.seed,
-        trials=args.trials,
-        n_seeds=args.tuning_seeds,
-        max_duration=args.max_duration,
-        scenarios=scenarios,
-        ranges=ranges,
+    cfg = value_from(
+        TuneConfig, args, n_seeds=args.tuning_seeds, scenarios=scenarios, ranges=ranges
     )
     tune(cfg, args.out, overwrite=args.overwrite, progress=lambda s: print(s, file=sys.stderr))
     return 0
