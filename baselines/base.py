@@ -58,6 +58,7 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 
 from nh_envs.errors import NotApplicableError as _NotApplicable
+from nh_envs.evaluation.policy import PredictPolicy
 from nh_envs.params import RobotParams, get_robot
 from nh_envs.validation import boolean, integer, positive
 
@@ -133,7 +134,7 @@ def _as_observation(name: str, observation: Any) -> np.ndarray:
     return arr.astype(float, copy=False)
 
 
-class Baseline:
+class Baseline(PredictPolicy):
     """Base class: decoding, per-env state, saturation, robustness (module docstring).
     Subclasses implement :meth:`act`."""
 
@@ -278,13 +279,9 @@ class Baseline:
         self._since[rows] = 1.0
 
     # -- the SB3 protocol -------------------------------------------------------------------
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
+    def predict_action(
+        self, observation: np.ndarray, episode_start: np.ndarray | None, deterministic: bool
+    ) -> np.ndarray:
         obs = _as_observation(self.name, observation)
         single = obs.ndim == 1
         if single:
@@ -320,7 +317,7 @@ class Baseline:
             self._warn(failed, 1, _DIVERGED)
         self._held = action
         out = action.copy()
-        return (out[0] if single else out), state
+        return out[0] if single else out
 
     def _run(self, obs: np.ndarray, rows: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """The law on ``rows`` (all when None): their actions and the env rows that diverged.

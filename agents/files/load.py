@@ -35,6 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from nh_envs.evaluation.policy import PredictPolicy
+
 from .card_schema import (
     CARD_FILE,
     CARD_FORMAT,
@@ -107,7 +109,7 @@ def clone_policy(policy: Any) -> Any:
     return new
 
 
-class AgentPolicy:
+class AgentPolicy(PredictPolicy):
     """A trained agent behind SB3's ``predict`` protocol (module docstring).
 
     ``model`` is an SB3 policy network (``model.policy`` of an algorithm), so a copy is cheap:
@@ -147,16 +149,12 @@ class AgentPolicy:
         z = (obs - rms.mean) / np.sqrt(rms.var + self.epsilon)
         return np.clip(z, -self.clip_obs, self.clip_obs).astype(np.float32)
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
+    def predict_action(
+        self, observation: np.ndarray, episode_start: np.ndarray | None, deterministic: bool
+    ) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float64)
         action, _ = self.model.predict(self.normalize(obs), deterministic=deterministic)
-        return np.asarray(action, dtype=np.float32), state
+        return np.asarray(action, dtype=np.float32)
 
     def __call__(self, observation: np.ndarray) -> np.ndarray:
         return self.predict(observation)[0]

@@ -23,9 +23,18 @@ import os
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
+import numpy as np
+
 from ..validation import choice
 
-__all__ = ["OBSERVATION_MODES", "PolicyFactory", "ObjectPolicy", "as_factory", "applicable"]
+__all__ = [
+    "OBSERVATION_MODES",
+    "PolicyFactory",
+    "PredictPolicy",
+    "ObjectPolicy",
+    "as_factory",
+    "applicable",
+]
 
 OBSERVATION_MODES = ("task", "measurement")
 
@@ -39,6 +48,27 @@ class PolicyFactory(Protocol):
     tasks: tuple[str, ...] | None
 
     def build(self, env: Any) -> Any: ...
+
+
+class PredictPolicy:
+    """SB3's ``predict(observation, state, episode_start, deterministic) -> (action, state)``
+    over :meth:`predict_action`; ``state`` passes through unchanged (the policy keeps its own).
+    The base of the baselines and of the trained agents."""
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        return self.predict_action(observation, episode_start, deterministic), state
+
+    def predict_action(
+        self, observation: np.ndarray, episode_start: np.ndarray | None, deterministic: bool
+    ) -> np.ndarray:
+        """The action of ``predict`` (a subclass's)."""
+        raise NotImplementedError(f"{type(self).__name__} does not implement predict_action")
 
 
 def _check_mode(name: str, mode: Any) -> str:
