@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -171,18 +172,17 @@ def test_load_errors_name_the_file_and_the_problem(tmp_path):
     with pytest.raises(AgentLoadError, match="stable-baselines3 1.8.0"):
         load(out)
     card.write_text(good)
-    (out / "obs_normalization.npz").write_bytes(b"garbage")
-    with pytest.raises(AgentLoadError, match=r"obs_normalization\.npz: corrupt"):
-        load(out)
-    (out / "obs_normalization.npz").unlink()
-    with pytest.raises(AgentLoadError, match=r"obs_normalization\.npz: missing"):
-        load(out)
-    (out / "model.safetensors").write_bytes(b"not safetensors")
-    with pytest.raises(AgentLoadError, match=r"model\.safetensors: corrupt"):
-        load(out)
-    (out / "model.safetensors").unlink()
-    with pytest.raises(AgentLoadError, match=r"model\.safetensors: missing"):
-        load(out)
+    # in this order: the model is read first, so its errors show with the statistics missing
+    for name, junk in (
+        ("obs_normalization.npz", b"garbage"),
+        ("model.safetensors", b"not safetensors"),
+    ):
+        (out / name).write_bytes(junk)
+        with pytest.raises(AgentLoadError, match=re.escape(name) + ": corrupt"):
+            load(out)
+        (out / name).unlink()
+        with pytest.raises(AgentLoadError, match=re.escape(name) + ": missing"):
+            load(out)
 
 
 def test_config_and_cli_errors(tmp_path):

@@ -35,37 +35,12 @@ def test_list(capsys):
 
 def test_eval_table_and_json(capsys):
     kw = json.dumps({"duration": 2.0})
-    rc, out, _ = _run(
-        capsys,
-        "eval",
-        "--policy",
-        "backstepping",
-        "--env",
-        TRACK,
-        "--env-kwargs",
-        kw,
-        "--episodes",
-        "2",
-        "--seed",
-        "7",
-    )
+    argv = ["eval", "--policy", "backstepping", "--env", TRACK, "--env-kwargs", kw]
+    argv += ["--episodes", "2", "--seed", "7"]
+    rc, out, _ = _run(capsys, *argv)
     assert rc == 0
     assert "rmse_pos_ss" in out and "mean" in out and "95% lo" in out
-    rc, out, _ = _run(
-        capsys,
-        "eval",
-        "--policy",
-        "backstepping",
-        "--env",
-        TRACK,
-        "--env-kwargs",
-        kw,
-        "--episodes",
-        "2",
-        "--seed",
-        "7",
-        "--json",
-    )
+    rc, out, _ = _run(capsys, *argv, "--json")
     assert rc == 0
     doc = json.loads(out)
     assert [e["seed"] for e in doc["episodes"]] == [7, 8]

@@ -160,19 +160,8 @@ def test_a_third_party_group_runs_in_bench(third_party, tmp_path, capsys):
         )
     )
     out = tmp_path / "results"
-    rc, _, err = _run(
-        capsys,
-        "bench",
-        "--suite",
-        str(suite),
-        "--policies",
-        "thirdparty",
-        "--out",
-        str(out),
-        "--n-jobs",
-        "1",
-        "--no-plots",
-    )
+    argv = ["bench", "--suite", str(suite), "--out", str(out), "--n-jobs", "1", "--no-plots"]
+    rc, _, err = _run(capsys, *argv, "--policies", "thirdparty")
     assert rc == 0, err
     with open(out / "leaderboard.csv", newline="") as fh:
         rows = {(r["scenario"], r["policy"]): r for r in csv.DictReader(fh)}
@@ -186,22 +175,9 @@ def test_a_third_party_group_runs_in_bench(third_party, tmp_path, capsys):
         "creep_factory": ("CreepFactory", "CreepFactory"),
     }
     # mixed with a baseline by name
-    rc, _, err = _run(
-        capsys,
-        "bench",
-        "--suite",
-        str(suite),
-        "--policies",
-        "creep,backstepping",
-        "--out",
-        str(out),
-        "--n-jobs",
-        "1",
-        "--no-plots",
-        "--overwrite",  # the first run's results are there
-        "--scenarios",
-        "short",
-    )
+    # --overwrite: the first run's results are there
+    argv += ["--overwrite", "--scenarios", "short"]
+    rc, _, err = _run(capsys, *argv, "--policies", "creep,backstepping")
     assert rc == 0, err
 
 
