@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -177,6 +177,16 @@ def _poi_cell(e: stats.Estimate) -> str:
     return txt
 
 
+def md_table(
+    head: Sequence[str], numeric: Sequence[str], rows: Iterable[Sequence[str]]
+) -> list[str]:
+    """The lines of a markdown table: the header cells ``head`` (left-aligned columns), then
+    ``numeric`` (right-aligned), then one line per row of cells."""
+    cells = [*head, *numeric]
+    lines = ["| " + " | ".join(cells) + " |", "|" + "---|" * len(head) + "---:|" * len(numeric)]
+    return lines + ["| " + " | ".join(row) + " |" for row in rows]
+
+
 def write_markdown(
     agg: Aggregates, path: str, *, suite: str, command: str, plots: Sequence[str] = ()
 ) -> None:
@@ -195,21 +205,33 @@ def write_markdown(
         "## IQM score per group (higher is better; in brackets the 95 % interval; "
         "(n) scenarios the policy ran)",
         "",
-        "| policy | " + " | ".join(groups) + " |",
-        "|---|" + "---:|" * len(groups),
     ]
     order = sorted(
         agg.policies,
         key=lambda p: -(agg.iqm[("all", p)][0].value if ("all", p) in agg.iqm else -1.0),
     )
-    for pol in order:
-        cells = []
-        for g in groups:
-            hit = agg.iqm.get((g, pol))
-            cells.append("–" if hit is None else f"{_est(hit[0])} ({hit[1]})")
-        tag = " (learned)" if pol in agg.learned else ""
-        lines.append(f"| {pol}{tag} | " + " | ".join(cells) + " |")
+
+    def iqm_cell(g: str, pol: str) -> str:
+        hit = agg.iqm.get((g, pol))
+        return "–" if hit is None else f"{_est(hit[0])} ({hit[1]})"
+
+    lines += md_table(
+        ["policy"],
+        groups,
+        (
+            [
+                pol + (" (learned)" if pol in agg.learned else ""),
+                *(iqm_cell(g, pol) for g in groups),
+            ]
+            for pol in order
+        ),
+    )
     opponents = [*agg.classical, BEST_CLASSICAL]
+
+    def poi_cell(g: str, a: str, b: str) -> str:
+        hit = agg.poi.get((g, a, b))
+        return "–" if hit is None else _poi_cell(hit[0])
+
     if agg.learned:
         for g in ("perturbed", "all"):
             if g not in agg.groups:
@@ -223,28 +245,22 @@ def write_markdown(
                 f"lower bound above 0.5. `{BEST_CLASSICAL}`: the classical policy with the "
                 "highest IQM score in each scenario.",
                 "",
-                "| learned | " + " | ".join(opponents) + " |",
-                "|---|" + "---:|" * len(opponents),
             ]
-            for a in agg.learned:
-                cells = []
-                for b in opponents:
-                    hit = agg.poi.get((g, a, b))
-                    cells.append("–" if hit is None else _poi_cell(hit[0]))
-                lines.append(f"| {a} | " + " | ".join(cells) + " |")
+            lines += md_table(
+                ["learned"],
+                opponents,
+                ([a, *(poi_cell(g, a, b) for b in opponents)] for a in agg.learned),
+            )
         lines += [
             "",
             f"## Probability of improvement over `{BEST_CLASSICAL}`, per group",
             "",
-            "| learned | " + " | ".join(groups) + " |",
-            "|---|" + "---:|" * len(groups),
         ]
-        for a in agg.learned:
-            cells = []
-            for g in groups:
-                hit = agg.poi.get((g, a, BEST_CLASSICAL))
-                cells.append("–" if hit is None else _poi_cell(hit[0]))
-            lines.append(f"| {a} | " + " | ".join(cells) + " |")
+        lines += md_table(
+            ["learned"],
+            groups,
+            ([a, *(poi_cell(g, a, BEST_CLASSICAL) for g in groups)] for a in agg.learned),
+        )
     if agg.best_classical:
         lines += ["", "## The best classical policy per scenario", ""]
         lines += [f"* `{s}`: {p}" for s, p in agg.best_classical.items()]

@@ -140,21 +140,24 @@ def write_markdown(res: BenchResult, path: str, command: str, plots: Sequence[st
         f"## `{_m.HEADLINE}` [m] per scenario (IQM over every run; rank in brackets; "
         "bold: a win; F = failed episodes)",
         "",
-        "| scenario | group | " + " | ".join(names) + " |",
-        "|---|---|" + "---:|" * len(names),
     ]
-    for sc in res.scenarios:
-        cells = []
-        for p in names:
-            e = cell[(sc.name, p)]
-            if e.status != "ok":
-                cells.append(e.status)
-                continue
-            txt = f"{_fmt(e.iqm[0])} ({e.rank:g})"
-            if e.failed:
-                txt += f" F{e.failed}/{e.episodes}"
-            cells.append(f"**{txt}**" if e.rank == 1.0 else txt)
-        lines.append(f"| {sc.name} | {sc.group} | " + " | ".join(cells) + " |")
+
+    def headline_cell(e: Entry) -> str:
+        if e.status != "ok":
+            return e.status
+        txt = f"{_fmt(e.iqm[0])} ({e.rank:g})"
+        if e.failed:
+            txt += f" F{e.failed}/{e.episodes}"
+        return f"**{txt}**" if e.rank == 1.0 else txt
+
+    lines += _agg.md_table(
+        ["scenario", "group"],
+        names,
+        (
+            [sc.name, sc.group, *(headline_cell(cell[(sc.name, p)]) for p in names)]
+            for sc in res.scenarios
+        ),
+    )
     gaps = sim_to_sim_gap(res.entries, res.scenarios, names)
     if gaps:
         lines += [

@@ -39,6 +39,23 @@ from typing import Any
 
 import numpy as np
 
+#: the per-episode metrics that are functions of this module, in table order
+_METRIC_FUNCTIONS: tuple[str, ...] = (
+    "rmse_pos",
+    "rmse_pos_ss",
+    "max_pos",
+    "rmse_heading",
+    "rmse_vel",
+    "effort",
+    "saturation",
+    "torque_rate",
+    "peak_slip",
+    "success",
+    "progress",
+)
+#: every per-episode metric, in table order
+METRICS: tuple[str, ...] = (*_METRIC_FUNCTIONS, "failed", "step_cost_us")
+
 __all__ = [
     "METRICS",
     "HEADLINE",
@@ -48,37 +65,10 @@ __all__ = [
     "STEADY_STATE_FRACTION",
     "TRANSIENT_FRACTION",
     "rms",
-    "rmse_pos",
-    "rmse_pos_ss",
-    "max_pos",
-    "rmse_heading",
-    "rmse_vel",
-    "effort",
-    "saturation",
-    "torque_rate",
-    "peak_slip",
-    "success",
-    "progress",
+    *_METRIC_FUNCTIONS,
     "episode_metrics",
     "bootstrap_ci",
 ]
-
-#: every per-episode metric, in table order
-METRICS: tuple[str, ...] = (
-    "rmse_pos",
-    "rmse_pos_ss",
-    "max_pos",
-    "rmse_heading",
-    "rmse_vel",
-    "effort",
-    "saturation",
-    "torque_rate",
-    "peak_slip",
-    "success",
-    "progress",
-    "failed",
-    "step_cost_us",
-)
 #: the ranking metric of the leaderboard
 HEADLINE = "rmse_pos_ss"
 #: metrics where smaller is better (all but ``success`` and ``progress``)
