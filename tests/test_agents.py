@@ -503,3 +503,35 @@ def test_invalid_arguments_name_the_class_and_field(tmp_path):
     p.write_text("algo: ppo\nresidual: {baseline: backstepping, scaling: 0.1}\n")
     with pytest.raises(TypeError, match=r"bad\.yaml\.residual got unknown"):
         load_config(p, "ppo", "tracking")
+
+
+@pytest.mark.parametrize("name", ["ppo_tracking", "sac_tracking", "residual_backstepping"])
+def test_the_fast_predict_is_sb3s_predict(name):
+    """AgentPolicy's action path (no per-call set_training_mode; for PPO's deterministic action,
+    the Gaussian's mean without building the distribution) gives SB3's predict bit for bit,
+    single and batched, deterministic and sampled (same torch seed); a network in training mode
+    takes SB3's own path."""
+    import torch
+
+    from agents.files.load import _policy_action
+
+    if name not in agents.shipped():
+        pytest.skip(f"{name} is not shipped")
+    m = agents.load(name).model
+    obs = np.random.default_rng(0).normal(size=(64, *m.observation_space.shape)) * 3
+    obs = obs.astype(np.float32)
+    for det in (True, False):
+        for x in (obs[0], obs[5], obs):
+            torch.manual_seed(1)
+            want = m.predict(x, deterministic=det)[0]
+            torch.manual_seed(1)
+            have = _policy_action(m, x, det)
+            assert have.shape == want.shape and have.dtype == want.dtype
+            assert np.array_equal(have, want), (det, x.shape)
+    m.set_training_mode(True)
+    assert m.training
+    torch.manual_seed(2)
+    have = _policy_action(m, obs, False)
+    assert not m.training  # SB3's predict put it in eval mode, as before
+    torch.manual_seed(2)
+    assert np.array_equal(have, m.predict(obs, deterministic=False)[0])

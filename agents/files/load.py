@@ -109,6 +109,48 @@ def clone_policy(policy: Any) -> Any:
     return new
 
 
+def _policy_action(policy: Any, obs: np.ndarray, deterministic: bool) -> np.ndarray:
+    """SB3's ``BasePolicy.predict`` on a Box observation, without its per-call
+    ``set_training_mode(False)``: that walks every module each step (a third of the cost of an
+    evaluation step) and changes nothing here, as the network is put in eval mode once, when
+    it is built or copied (:func:`clone_policy`, and the safe format's reader). The same
+    ``obs_to_tensor``, ``_predict``, reshape, unscale or clip: the same numbers (``tests/test_agents.py``)."""
+    import torch
+    from gymnasium import spaces
+
+    if policy.training:  # a network the caller trained after loading: SB3's own path
+        return np.asarray(policy.predict(obs, deterministic=deterministic)[0])
+    batch, vectorized = policy.obs_to_tensor(obs)
+    with torch.no_grad():
+        if deterministic and _gaussian_actor_critic(policy):
+            # the mode of SB3's DiagGaussianDistribution is its mean, the action net's output:
+            # ActorCriticPolicy._predict without building the distribution (half its cost)
+            from stable_baselines3.common.policies import BaseModel
+
+            features = BaseModel.extract_features(policy, batch, policy.pi_features_extractor)
+            actions = policy.action_net(policy.mlp_extractor.forward_actor(features))
+        else:
+            actions = policy._predict(batch, deterministic=deterministic)
+    actions = actions.cpu().numpy().reshape((-1, *policy.action_space.shape))
+    if isinstance(policy.action_space, spaces.Box):
+        if policy.squash_output:
+            actions = policy.unscale_action(actions)
+        else:
+            actions = np.clip(actions, policy.action_space.low, policy.action_space.high)
+    return actions if vectorized else actions.squeeze(axis=0)
+
+
+def _gaussian_actor_critic(policy: Any) -> bool:
+    """An SB3 ``ActorCriticPolicy`` (PPO, A2C) with a diagonal Gaussian head (no gSDE)."""
+    from stable_baselines3.common.distributions import DiagGaussianDistribution
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    return (
+        isinstance(policy, ActorCriticPolicy)
+        and type(policy.action_dist) is DiagGaussianDistribution
+    )
+
+
 class AgentPolicy(PredictPolicy):
     """A trained agent behind SB3's ``predict`` protocol (module docstring).
 
@@ -152,9 +194,8 @@ class AgentPolicy(PredictPolicy):
     def predict_action(
         self, observation: np.ndarray, episode_start: np.ndarray | None, deterministic: bool
     ) -> np.ndarray:
-        obs = np.asarray(observation, dtype=np.float64)
-        action, _ = self.model.predict(self.normalize(obs), deterministic=deterministic)
-        return np.asarray(action, dtype=np.float32)
+        obs = self.normalize(np.asarray(observation, dtype=np.float64))
+        return np.asarray(_policy_action(self.model, obs, deterministic), dtype=np.float32)
 
     def __call__(self, observation: np.ndarray) -> np.ndarray:
         return self.predict(observation)[0]
