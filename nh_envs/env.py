@@ -239,7 +239,7 @@ class NonholonomicEnv(gym.Env[np.ndarray, np.ndarray]):
         self.episode_state = EpisodeState(
             0.0,
             0,
-            tuple(float(c) for c in states[0]),
+            self.plant.named(float(c) for c in states[0]),
             task.new_memory(ep.pose[0], ep.pose[1]),
             (0.0, 0.0),
             (0.0, 0.0),

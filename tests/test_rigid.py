@@ -239,3 +239,30 @@ def test_plant_contract_events_substeps_and_saturation():
     assert RigidPlant().n_substeps(p) == 1 and RigidPlant().n_substeps(coulomb) == 8
     assert RigidPlant().n_substeps(stack_params([p, coulomb])) == 8
     assert make_plant("flexible").n_substeps(p) == 2
+
+
+@pytest.mark.parametrize("plant", ["rigid", "flexible", "pymunk"])
+def test_plant_states_are_named(plant):
+    """The single env's plant state is the plant's State (a NamedTuple of floats whose fields
+    are the layout), the applied torque a WheelPair, and a batch's columns take the same names."""
+    import pickle
+
+    import gymnasium as gym
+
+    from nh_envs.dynamics import WheelPair
+
+    if plant == "pymunk":
+        pytest.importorskip("pymunk")
+    env = gym.make("nh_envs/Tracking-v0", plant=plant).unwrapped
+    env.reset(seed=0)
+    env.step(np.array([0.3, -0.2], dtype=np.float32))
+    s = env.episode_state.plant
+    assert type(s) is env.plant.State and len(s) == env.plant.state_dim
+    assert s._fields[:5] == ("x", "y", "theta", "phi_r", "phi_l")
+    assert all(type(c) is float for c in s)
+    assert isinstance(env.episode_state.torque, WheelPair)
+    assert env.episode_state.torque.right > 0 > env.episode_state.torque.left
+    assert pickle.loads(pickle.dumps(s)) == s
+    rows = np.array([s, s])
+    cols = env.plant.named(rows.T)
+    assert np.array_equal(cols.x, [s.x, s.x]) and np.array_equal(cols[-1], [s[-1], s[-1]])

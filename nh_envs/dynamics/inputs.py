@@ -1,4 +1,5 @@
-"""The inputs a plant holds over a step: the wheel torques and the generalised disturbance.
+"""The inputs a plant holds over a step: the wheel torques and the generalised disturbance;
+the wheel pair by name.
 
 Every model function of :mod:`nh_envs.dynamics` (rigid, flexible, the pymunk plant's tyre)
 takes them as one value, :class:`Inputs`, held over the step (zero-order hold).
@@ -8,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any, NamedTuple
 
-__all__ = ["Inputs"]
+__all__ = ["Inputs", "WheelPair"]
 
 
 class Inputs(NamedTuple):
@@ -24,3 +25,11 @@ class Inputs(NamedTuple):
     tau_l: Any  # left wheel torque τL [N m]
     d_v: Any = 0.0  # disturbance force along the heading d_v [N]
     d_w: Any = 0.0  # disturbance yaw moment d_ω [N m]
+
+
+class WheelPair(NamedTuple):
+    """A quantity per wheel, right then left: torques ``(τR, τL)`` [N m], wheel speeds
+    ``(ΩR, ΩL)`` [rad/s] or action fractions; floats or ``(N,)`` arrays."""
+
+    right: Any
+    left: Any

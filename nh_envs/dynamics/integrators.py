@@ -9,7 +9,7 @@ components' rates as a tuple.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 __all__ = ["rk4", "rk4_substeps"]
@@ -17,7 +17,7 @@ __all__ = ["rk4", "rk4_substeps"]
 Components = tuple[Any, ...]
 
 
-def rk4(f: Callable[..., Components], s: Components, h: float, *args: Any) -> Components:
+def rk4(f: Callable[..., Components], s: Sequence[Any], h: float, *args: Any) -> Components:
     """One classical Runge-Kutta step of ``ṡ = f(s, *args)`` (order 4).
 
     ``hh = 0.5 * h`` is formed once: ``si + 0.5 * h * ki`` evaluates ``(0.5 * h) * ki``
@@ -36,12 +36,13 @@ def rk4(f: Callable[..., Components], s: Components, h: float, *args: Any) -> Co
 
 
 def rk4_substeps(
-    f: Callable[..., Components], s: Components, dt: float, n_sub: int, *args: Any
+    f: Callable[..., Components], s: Sequence[Any], dt: float, n_sub: int, *args: Any
 ) -> Components:
     """``n_sub`` RK4 steps of size ``dt / n_sub`` with the inputs ``args`` held (ZOH)."""
     if n_sub < 1:
         raise ValueError(f"n_sub must be >= 1, got {n_sub}")
     h = dt / n_sub
-    for _ in range(n_sub):
-        s = rk4(f, s, h, *args)
-    return s
+    out = rk4(f, s, h, *args)
+    for _ in range(n_sub - 1):
+        out = rk4(f, out, h, *args)
+    return out

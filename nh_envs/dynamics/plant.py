@@ -28,6 +28,9 @@ The contract
     * ``step_scalar(s, torque, disturbance, robot, dt) -> (s, events)``: the same on one
       tuple of floats (the single env's fast path): :func:`rigid.saturate_scalar`, then
       :meth:`Plant._advance_scalar` (by default :meth:`Plant._advance` with N = 1).
+    * ``named(components)``: the state by name, the plant's :attr:`Plant.State` (a NamedTuple
+      class: ``RigidState(x, y, theta, phi_r, phi_l, v, omega)`` ...); the scalar path's
+      states are such values.
     * ``n_substeps(robot) -> int``: the substep policy, ``fixed_substeps`` when the user set
       ``n_substeps=``.
     * ``observe`` / ``observe_scalar``: the measured quantities.
@@ -125,6 +128,14 @@ class Plant(ABC):
     #: the kind of each state component (:data:`~nh_envs.dynamics.bounds.STATE_KINDS`), for
     #: :meth:`is_valid`; empty: :meth:`is_valid` reads :meth:`observe` instead
     state_kinds: ClassVar[tuple[str, ...]] = ()
+    #: the state by name: a NamedTuple class whose fields are the layout (``RigidState`` ...);
+    #: None (a plug-in plant that has none): plain tuples
+    State: ClassVar[Any] = None
+
+    def named(self, components: Any) -> tuple[Any, ...]:
+        """The state's components (floats, or the ``(N,)`` columns ``rows.T`` of a batch) by
+        name: a :attr:`State`, or a plain tuple for a plant without one."""
+        return tuple(components) if self.State is None else self.State._make(components)
 
     def __init__(self, n_substeps: int | None = None, **options: Any) -> None:
         unknown = [k for k in options if k not in self.options]
@@ -250,7 +261,7 @@ class Plant(ABC):
             n_sub,
         )
         flags = {k: bool(v[0]) for k, v in events.items()} if events else NO_EVENTS
-        return tuple(float(c) for c in out[0]), flags
+        return self.named(float(c) for c in out[0]), flags
 
     def observe_scalar(self, s: tuple[float, ...], robot: Robot) -> tuple[float, ...]:
         """``(v, ω, ΩR, ΩL, slip_w, slip_R, slip_L)`` for one state tuple."""
@@ -286,6 +297,7 @@ class RigidPlant(Plant):
 
     name = "rigid"
     state_dim = rigid.STATE_DIM
+    State = rigid.RigidState
     options: ClassVar[dict[str, Any]] = {}
     # (x, y, θ, φR, φL, v, ω): the wheel speeds follow from v, ω and are bounded with them
     state_kinds = ("position", "position", "angle", "angle", "angle", "speed", "yaw_rate")

@@ -103,7 +103,7 @@ returns ``{"collision": bool}``. Wheel inertia does not enter the engine's conta
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 import pymunk
@@ -124,6 +124,7 @@ from .tyre import Row, contact_impulse, row_params
 
 __all__ = [
     "STATE_DIM",
+    "PymunkState",
     "DEFAULT_SUBSTEPS",
     "DEFAULT_ARENA",
     "Obstacle",
@@ -136,6 +137,21 @@ __all__ = [
 
 STATE_DIM = 8
 X, Y, TH, PHR, PHL, U, WLAT, OM = range(8)
+
+
+class PymunkState(NamedTuple):
+    """The pymunk plant's state by name: floats (the single env) or ``(N,)`` arrays (the
+    columns of an ``(N, 8)`` batch). The order is the layout of the module docstring."""
+
+    x: Any  # position of the axle midpoint P0 [m]
+    y: Any  # [m]
+    theta: Any  # heading θ [rad]
+    phi_r: Any  # right wheel angle φR [rad]
+    phi_l: Any  # left wheel angle φL [rad]
+    u: Any  # forward velocity of P0 [m/s]
+    w: Any  # lateral velocity of P0, the lateral slip [m/s]
+    omega: Any  # yaw rate ω [rad/s]
+
 
 #: substeps per control period (h = 2 ms at dt = 0.02 s): the first-order engine needs them
 #: (tests/test_pymunk.py: rigid-plant agreement and its O(h) convergence)
@@ -253,6 +269,7 @@ class PymunkPlant(Plant):
 
     name = "pymunk"
     state_dim = STATE_DIM
+    State = PymunkState
     options: ClassVar[dict[str, Any]] = {
         "grip": 1.0,
         "obstacles": None,
@@ -438,7 +455,7 @@ class PymunkPlant(Plant):
         p = self._params(robot, 0)
         inputs = Inputs(tau[0], tau[1], disturbance[0], disturbance[1])
         out, touched = self._step_row(0, s, inputs, p, dt, n_sub)
-        return out, {"collision": touched}
+        return PymunkState._make(out), {"collision": touched}
 
     def observe_scalar(self, s: tuple[float, ...], robot: Robot) -> tuple[float, ...]:
         u, om = s[U], s[OM]

@@ -29,16 +29,17 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from types import ModuleType
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..params import Robot, ShaftFrictionParams
-from .inputs import Inputs
+from .inputs import Inputs, WheelPair
 from .integrators import rk4_substeps
 
 __all__ = [
     "STATE_DIM",
+    "RigidState",
     "wheel_speeds",
     "body_velocity",
     "shaft_friction",
@@ -61,6 +62,20 @@ __all__ = [
 
 STATE_DIM = 7
 X, Y, TH, PHR, PHL, V, W = range(7)
+
+
+class RigidState(NamedTuple):
+    """The rigid plant's state by name: floats (the single env) or ``(N,)`` arrays (the
+    columns of an ``(N, 7)`` batch, ``RigidState._make(rows.T)``). The order is the layout of
+    the module docstring; the model functions take any sequence in that order."""
+
+    x: Any  # position of the axle midpoint P0 [m]
+    y: Any  # [m]
+    theta: Any  # heading θ [rad]
+    phi_r: Any  # right wheel angle φR [rad]
+    phi_l: Any  # left wheel angle φL [rad]
+    v: Any  # forward speed of P0 [m/s]
+    omega: Any  # yaw rate ω [rad/s]
 
 
 def wheel_speeds(v: Any, w: Any, p: Robot) -> tuple[Any, Any]:
@@ -115,10 +130,10 @@ def saturate(tau: Any, p: Robot) -> Any:
     return np.minimum(np.maximum(tau, -lim), lim)
 
 
-def saturate_scalar(torque: tuple[float, float], p: Robot) -> tuple[float, float]:
+def saturate_scalar(torque: tuple[float, float], p: Robot) -> WheelPair:
     """:func:`saturate` for one robot's ``(τR, τL)`` floats (the single env's fast path)."""
     lim = p.torque_limit
-    return min(max(torque[0], -lim), lim), min(max(torque[1], -lim), lim)
+    return WheelPair(min(max(torque[0], -lim), lim), min(max(torque[1], -lim), lim))
 
 
 def generalized_force(
@@ -200,14 +215,14 @@ def rhs(state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, p: Robot
 
 
 def step_components(
-    s: tuple[Any, ...], inputs: Inputs, p: Robot, dt: float, n_sub: int, m: ModuleType = np
-) -> tuple[Any, ...]:
-    """Advance the component tuple ``s`` by ``dt`` with the ``inputs`` held (RK4, ``n_sub``
-    substeps).
+    s: Sequence[Any], inputs: Inputs, p: Robot, dt: float, n_sub: int, m: ModuleType = np
+) -> RigidState:
+    """Advance the components ``s`` by ``dt`` with the ``inputs`` held (RK4, ``n_sub``
+    substeps); the new state by name.
 
     Torques must already be saturated.
     """
-    return rk4_substeps(derivatives, s, dt, n_sub, inputs, p, m)
+    return RigidState._make(rk4_substeps(derivatives, s, dt, n_sub, inputs, p, m))
 
 
 def advance(

@@ -75,10 +75,10 @@ class EpisodeState(NamedTuple):
 
     t: Any  # time [s]
     k: Any  # steps taken (int)
-    plant: Any  # the plant's state: a tuple of floats, or the (N, state_dim) array
+    plant: Any  # the plant state: its Plant.State of floats (RigidState ...), or the (N, d) rows
     mem: Any  # the task's memory (path following: the arclength [m]; unused otherwise)
     prev_action: Any  # the last action (aR, aL), fractions of the nominal torque limit
-    torque: Any  # the applied (τR, τL) [N m] of the last step
+    torque: Any  # the applied (τR, τL) [N m] of the last step (a WheelPair in the single env)
 
 
 class EpisodeConstants(NamedTuple):

@@ -78,6 +78,7 @@ from .model import (
     D0,
     G0,
     FlexibleParams,
+    FlexibleState,
     any_nonzero,
     grip_factors,
     massless_indicator,
@@ -246,16 +247,16 @@ def step_components(
     dt: float,
     n_sub: int,
     m: ModuleType = np,
-) -> tuple[Any, ...]:
-    """Advance the component tuple ``s`` by ``dt`` in ``n_sub`` IMEX substeps (the inputs
-    held, the torques already saturated). Floats with ``m = math`` or ``(N,)`` arrays with
-    ``numpy``."""
+) -> FlexibleState:
+    """Advance the components ``s`` by ``dt`` in ``n_sub`` IMEX substeps (the inputs held,
+    the torques already saturated); the new state by name. Floats with ``m = math`` or
+    ``(N,)`` arrays with ``numpy``."""
     if n_sub < 1:
         raise ValueError(f"n_sub must be >= 1, got {n_sub}")
     h = dt / n_sub
     for _ in range(n_sub):
         s = _substep(s, inputs, p, fp, h, m)
-    return tuple(s)
+    return FlexibleState._make(s)
 
 
 def advance(

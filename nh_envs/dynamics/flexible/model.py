@@ -55,7 +55,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -65,6 +65,7 @@ from .. import rigid
 from ..inputs import Inputs
 
 __all__ = [
+    "FlexibleState",
     "STATE_DIM",
     "X",
     "Y",
@@ -100,6 +101,23 @@ __all__ = [
 
 STATE_DIM = 10
 X, Y, TH, PHR, PHL, U, WLAT, OM, OMR, OML = range(10)
+
+
+class FlexibleState(NamedTuple):
+    """The flexible plant's state by name: floats (the single env) or ``(N,)`` arrays (the
+    columns of an ``(N, 10)`` batch). The order is the layout of the module docstring."""
+
+    x: Any  # position of the axle midpoint P0 [m]
+    y: Any  # [m]
+    theta: Any  # heading θ [rad]
+    phi_r: Any  # right wheel angle φR [rad]
+    phi_l: Any  # left wheel angle φL [rad]
+    u: Any  # forward velocity of P0 [m/s]
+    w: Any  # lateral velocity of P0, the lateral slip [m/s]
+    omega: Any  # yaw rate ω [rad/s]
+    spin_r: Any  # right wheel spin rate ΩR [rad/s]
+    spin_l: Any  # left wheel spin rate ΩL [rad/s]
+
 
 #: normalised stiffness coefficients (LAJD (2021), §2): D = D0/ε, G = G0/ε [N]
 D0 = 1.0

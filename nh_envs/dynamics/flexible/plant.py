@@ -40,6 +40,7 @@ from .model import (
     STATE_DIM,
     WLAT,
     FlexibleParams,
+    FlexibleState,
     U,
     initial_state,
     slip_velocities,
@@ -57,6 +58,7 @@ class FlexiblePlant(Plant):
 
     name = "flexible"
     state_dim = STATE_DIM
+    State = FlexibleState
     options: ClassVar[dict[str, Any]] = {"epsilon": 3e-5, "grip": None, "delta": 0.01}
     # (x, y, θ, φR, φL, u, w, ω, ΩR, ΩL)
     state_kinds = (
