@@ -6,7 +6,9 @@ Prints two Markdown tables (docs/controllers.md, "Tuned gains"):
   ones, and the gains;
 * per law: where the tuned gains gain and lose on the tuning seeds: the mean
   ``log10(rmse_pos_ss)`` over the nominal rows (group ``reference``) and over the perturbed rows
-  (every other group), and the rows whose error went down / up by more than 10 %.
+  (every other group), the rows whose error went down / up by more than 10 %, and the nominal
+  rows where the tuned gains lose to the paper gains at all (the tune objective's nominal
+  guard; a card written before the guard may have some).
 
 Run: ``python benchmarks/tuned_table.py [DIR]`` (default: the shipped ``baselines/tuned``).
 """
@@ -54,15 +56,21 @@ def main(folder: str = SHIPPED) -> None:
         )
     print()
     print(
-        "| law | nominal rows: paper → tuned | perturbed rows: paper → tuned | rows better / worse (> 10 %) | episode cap [s] |"
+        "| law | nominal rows: paper → tuned | perturbed rows: paper → tuned | rows better / worse (> 10 %) | nominal rows lost | episode cap [s] |"
     )
-    print("|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|")
     for c in cards:
         groups = {sc["name"]: sc["group"] for sc in c["scenarios"]}
         nominal = [n for n, g in groups.items() if g == "reference"]
         perturbed = [n for n, g in groups.items() if g != "reference"]
         pp, tp = c["paper"]["per_scenario"], c["best"]["per_scenario"]
         better = worse = 0
+        lost = [
+            n
+            for n in nominal
+            if tp.get(n, {}).get("rmse_pos_ss", math.nan)
+            > pp.get(n, {}).get("rmse_pos_ss", math.inf)
+        ]
         for n in groups:
             a, b = (
                 pp.get(n, {}).get("rmse_pos_ss", math.nan),
@@ -74,7 +82,8 @@ def main(folder: str = SHIPPED) -> None:
         print(
             f"| `{c['policy']}` | {_mean_log(pp, nominal):.2f} → {_mean_log(tp, nominal):.2f} | "
             f"{_mean_log(pp, perturbed):.2f} → {_mean_log(tp, perturbed):.2f} | "
-            f"{better} / {worse} of {len(groups)} | {c['max_duration_s']} |"
+            f"{better} / {worse} of {len(groups)} | {len(lost)} of {len(nominal)} | "
+            f"{c['max_duration_s']} |"
         )
 
 
