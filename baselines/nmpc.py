@@ -46,7 +46,7 @@ import importlib.util
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -152,6 +152,15 @@ class NMPC(Baseline):
     availability = staticmethod(casadi_available)
     #: planned with a constant input-torque disturbance estimate (nmpc_offset_free)
     offset_free = False
+    #: its row of the fairness table (nh_envs.bench.fairness): what it knows, what it cost
+    fairness: ClassVar[dict[str, str]] = {
+        "nominal_model": "full nominal rigid dynamics (the plant's own RK4 formula)",
+        "measurement": "measurement (pose, ν, wheel speeds, reference)",
+        "feedforward": "the reference over the 0.5 s horizon, extrapolated from its sample",
+        "history": "the shifted previous plan (warm start)",
+        "tuning": "weights and horizon chosen once (docs/controllers.md §8); no search",
+        "tuned_on": "chosen once",
+    }
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
@@ -306,3 +315,8 @@ class NMPCOffsetFree(NMPC):
     online by a Luenberger observer (Pannocchia & Rawlings (2003); module docstring)."""
 
     offset_free = True
+    fairness: ClassVar[dict[str, str]] = {
+        **NMPC.fairness,
+        "nominal_model": "full nominal rigid dynamics + a constant input-torque disturbance",
+        "history": "the shifted previous plan, the observer's disturbance estimate",
+    }

@@ -41,6 +41,13 @@ class BaselineFactory:
         return self.name
 
     @property
+    def fairness(self) -> Any:
+        """The baseline class's row of the fairness table (``nh_envs.bench.fairness``): a
+        mapping or a function returning one; None lets the bench use its table of the papers'
+        laws."""
+        return getattr(BASELINES[self.name], "fairness", None)
+
+    @property
     def unavailable(self) -> str:
         """Why the baseline cannot be built here (its install hint), or ``""``."""
         check = getattr(BASELINES[self.name], "availability", None)

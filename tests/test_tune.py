@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import pytest
 
@@ -129,3 +130,26 @@ def test_search_spaces_are_valid_and_hold_the_paper_gains(law):
     for k, v in tuned.gains_defaults(law).items():
         lo, hi = space[k]
         assert lo <= v <= hi, (law, k)
+
+
+def test_every_policy_states_what_it_knows_and_what_choosing_it_cost():
+    """The fairness table (docs/benchmarks.md): every installed policy has a row with every
+    field stated; a tuned law has its law's knowledge and its own card's tuning budget; the
+    MPCs declare theirs."""
+    from nh_envs.bench.cli.cmd_bench import select_policies
+    from nh_envs.bench.fairness import CLASSICAL, fairness_of, markdown_table
+
+    specs, _ = select_policies("all")
+    rows = {s.name: fairness_of(s) for s in specs}
+    missing = sorted(n for n, r in rows.items() if r is None or "not stated" in repr(r))
+    assert not missing, missing
+    assert "not stated" not in markdown_table(specs)
+    for name in ("kinematic_pi_tuned", "backstepping_tuned"):
+        row, law = rows[name], CLASSICAL[name.removesuffix("_tuned")]
+        assert row.nominal_model == law.nominal_model and row.feedforward == law.feedforward
+        card_path = Path(tuned.SHIPPED_DIR) / f"{name.removesuffix('_tuned')}.card.json"
+        card = json.loads(card_path.read_text())
+        assert f"{card['cpu_time_s'] / 60:.1f} CPU-min tuning" in row.tuning
+        assert f"{card['n_trials']} trials" in row.tuning and row.tuned_on.startswith("dev")
+    assert "nominal rigid dynamics" in rows["nmpc"].nominal_model
+    assert "disturbance" in rows["nmpc_offset_free"].nominal_model

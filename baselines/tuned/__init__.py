@@ -132,15 +132,19 @@ def read_gains_file(path: str) -> dict[str, Any]:
     return doc
 
 
-def register_tuned(law: str, gains: Mapping[str, Any], name: str | None = None) -> type[Baseline]:
+def register_tuned(
+    law: str, gains: Mapping[str, Any], name: str | None = None, card: str | None = None
+) -> type[Baseline]:
     """Register ``<law>_tuned`` (or ``name``): the class of ``law`` with ``gains`` as its
-    default gains (explicit gains still override them)."""
+    default gains (explicit gains still override them). ``card``: the tuning card, read when
+    the fairness table asks what the tuning cost (:func:`tuning_fairness`)."""
     base = BASELINES[law]
     tuned = dict(gains)
 
     class Tuned(base):  # type: ignore[valid-type, misc]
         tuned_gains = tuned
         tuned_from = law
+        fairness = staticmethod(lambda: tuning_fairness(law, card))
 
         def _make_gains(self, given: dict[str, Any]) -> Any:
             return super()._make_gains({**tuned, **given})
@@ -148,6 +152,25 @@ def register_tuned(law: str, gains: Mapping[str, Any], name: str | None = None) 
     Tuned.__name__ = Tuned.__qualname__ = f"{base.__name__}Tuned"
     Tuned.__doc__ = f"{base.__name__} with the tuned gains {tuned} (baselines/tuned/)."
     return register_baseline(name or f"{law}_tuned")(Tuned)
+
+
+def tuning_fairness(law: str, card: str | None) -> dict[str, str]:
+    """The fairness row of ``<law>_tuned``: the law's own (``like``) with the tuning budget
+    spent and the split, from its card (``nh-envs tune``'s record)."""
+    row = {"like": law}
+    if card is None or not os.path.isfile(card):
+        return {**row, "tuning": "tuned; no card", "tuned_on": "not stated"}
+    with open(card, encoding="utf-8") as fh:
+        c = json.load(fh)
+    seeds = ", ".join(str(k) for k in c.get("tuning_seeds", []))
+    return {
+        **row,
+        "tuning": (
+            f"{c['cpu_time_s'] / 60:.1f} CPU-min tuning (Optuna TPE, {c['n_trials']} trials, "
+            f"budget {c['budget_cpu_min']:g}; tuning seeds {seeds})"
+        ),
+        "tuned_on": f"{c.get('suite', 'dev')} (tuning seeds, below the evaluation seeds)",
+    }
 
 
 def shipped_tuned() -> list[str]:
@@ -204,4 +227,8 @@ def _jsonable(v: Any) -> Any:
 
 for _path in shipped_tuned():
     _doc = read_gains_file(_path)
-    register_tuned(_doc["policy"], {k: _jsonable(v) for k, v in _doc["gains"].items()})
+    register_tuned(
+        _doc["policy"],
+        {k: _jsonable(v) for k, v in _doc["gains"].items()},
+        card=os.path.join(SHIPPED_DIR, str(_doc.get("card", ""))) if _doc.get("card") else None,
+    )

@@ -4,7 +4,8 @@ information and tuning budgets stated).
 
 A policy factory may declare ``fairness``: a mapping with the fields of :class:`Fairness` (an
 agent's factory derives it from its card; a new policy, the MPC or tuned laws, declares its own
-and joins the table). The classical laws of the four papers, which declare nothing, have their
+and joins the table); a ``like`` key names a law of :data:`CLASSICAL` whose row fills the fields
+the mapping leaves out (a tuned law: the law's knowledge, its own tuning budget). The classical laws of the four papers, which declare nothing, have their
 rows in :data:`CLASSICAL` (from their modules' docstrings and docs/controllers.md).
 
     python -m nh_envs.bench.fairness [--policies all]     # prints the Markdown table
@@ -109,7 +110,13 @@ def fairness_of(spec: Any) -> Fairness | None:
     if isinstance(own, Fairness):
         return own
     if isinstance(own, Mapping):
-        return Fairness(**{f.name: str(own.get(f.name, "not stated")) for f in fields(Fairness)})
+        like = CLASSICAL.get(str(own.get("like", "")))  # a variant of a law: its row by default
+        return Fairness(
+            **{
+                f.name: str(own.get(f.name, getattr(like, f.name) if like else "not stated"))
+                for f in fields(Fairness)
+            }
+        )
     return CLASSICAL.get(str(getattr(spec, "name", "")))
 
 
