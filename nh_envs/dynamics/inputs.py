@@ -7,9 +7,10 @@ takes them as one value, :class:`Inputs`, held over the step (zero-order hold).
 
 from __future__ import annotations
 
+from collections import namedtuple
 from typing import Any, NamedTuple
 
-__all__ = ["Inputs", "WheelPair"]
+__all__ = ["Inputs", "WheelPair", "SHARED_STATE_FIELDS", "state_tuple"]
 
 
 class Inputs(NamedTuple):
@@ -33,3 +34,17 @@ class WheelPair(NamedTuple):
 
     right: Any
     left: Any
+
+
+#: the components every plant's state starts with: the pose of the axle midpoint P0
+#: ``(x [m], y [m], θ [rad])`` and the wheel angles ``(φR, φL)`` [rad]
+SHARED_STATE_FIELDS = ("x", "y", "theta", "phi_r", "phi_l")
+
+
+def state_tuple(name: str, velocity_fields: tuple[str, ...], module: str, doc: str) -> Any:
+    """A plant's state by name: a named tuple of :data:`SHARED_STATE_FIELDS` then the plant's
+    own ``velocity_fields``; floats (the single env) or ``(N,)`` arrays (the columns of an
+    ``(N, d)`` batch, ``State._make(rows.T)``). ``module``: where it lives (for pickling)."""
+    cls = namedtuple(name, (*SHARED_STATE_FIELDS, *velocity_fields), module=module)  # type: ignore[misc]
+    cls.__doc__ = doc
+    return cls

@@ -103,7 +103,7 @@ returns ``{"collision": bool}``. Wheel inertia does not enter the engine's conta
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar, NamedTuple
+from typing import Any, ClassVar
 
 import numpy as np
 import pymunk
@@ -117,7 +117,7 @@ from ..params import Robot
 from ..validation import positive
 from . import rigid
 from .flexible import FlexibleParams
-from .inputs import Inputs
+from .inputs import Inputs, state_tuple
 from .obstacles import DEFAULT_ARENA, Obstacle, footprint_size, parse_arena, parse_obstacles
 from .plant import BatchStep, Events, Pair, Plant, Rows, ScalarState, ScalarStep, measured
 from .tyre import Row, contact_impulse, row_params
@@ -139,18 +139,15 @@ STATE_DIM = 8
 X, Y, TH, PHR, PHL, U, WLAT, OM = range(8)
 
 
-class PymunkState(NamedTuple):
-    """The pymunk plant's state by name: floats (the single env) or ``(N,)`` arrays (the
-    columns of an ``(N, 8)`` batch). The order is the layout of the module docstring."""
-
-    x: Any  # position of the axle midpoint P0 [m]
-    y: Any  # [m]
-    theta: Any  # heading θ [rad]
-    phi_r: Any  # right wheel angle φR [rad]
-    phi_l: Any  # left wheel angle φL [rad]
-    u: Any  # forward velocity of P0 [m/s]
-    w: Any  # lateral velocity of P0, the lateral slip [m/s]
-    omega: Any  # yaw rate ω [rad/s]
+#: the state by name: ``PymunkState(x, y, theta, phi_r, phi_l, u, w, omega)``
+PymunkState = state_tuple(
+    "PymunkState",
+    ("u", "w", "omega"),
+    __name__,
+    "The pymunk plant's state by name: the shared pose and wheel angles, the forward and "
+    "lateral velocity ``u, w`` of P0 [m/s] and the yaw rate ``omega`` [rad/s] (module "
+    "docstring).",
+)
 
 
 #: substeps per control period (h = 2 ms at dt = 0.02 s): the first-order engine needs them

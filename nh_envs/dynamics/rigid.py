@@ -29,12 +29,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from types import ModuleType
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
 from ..params import Robot, ShaftFrictionParams
-from .inputs import Inputs, WheelPair
+from .inputs import Inputs, WheelPair, state_tuple
 from .integrators import rk4_substeps
 
 __all__ = [
@@ -64,18 +64,14 @@ STATE_DIM = 7
 X, Y, TH, PHR, PHL, V, W = range(7)
 
 
-class RigidState(NamedTuple):
-    """The rigid plant's state by name: floats (the single env) or ``(N,)`` arrays (the
-    columns of an ``(N, 7)`` batch, ``RigidState._make(rows.T)``). The order is the layout of
-    the module docstring; the model functions take any sequence in that order."""
-
-    x: Any  # position of the axle midpoint P0 [m]
-    y: Any  # [m]
-    theta: Any  # heading θ [rad]
-    phi_r: Any  # right wheel angle φR [rad]
-    phi_l: Any  # left wheel angle φL [rad]
-    v: Any  # forward speed of P0 [m/s]
-    omega: Any  # yaw rate ω [rad/s]
+#: the state by name: ``RigidState(x, y, theta, phi_r, phi_l, v, omega)``
+RigidState = state_tuple(
+    "RigidState",
+    ("v", "omega"),
+    __name__,
+    "The rigid plant's state by name: the shared pose and wheel angles, the forward speed "
+    "``v`` of P0 [m/s] and the yaw rate ``omega`` [rad/s] (module docstring).",
+)
 
 
 def wheel_speeds(v: Any, w: Any, p: Robot) -> tuple[Any, Any]:
@@ -216,9 +212,9 @@ def rhs(state: np.ndarray, torque: np.ndarray, disturbance: np.ndarray, p: Robot
 
 def step_components(
     s: Sequence[Any], inputs: Inputs, p: Robot, dt: float, n_sub: int, m: ModuleType = np
-) -> RigidState:
+) -> tuple[Any, ...]:
     """Advance the components ``s`` by ``dt`` with the ``inputs`` held (RK4, ``n_sub``
-    substeps); the new state by name.
+    substeps); the new state by name, a :data:`RigidState`.
 
     Torques must already be saturated.
     """

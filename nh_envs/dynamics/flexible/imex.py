@@ -247,9 +247,9 @@ def step_components(
     dt: float,
     n_sub: int,
     m: ModuleType = np,
-) -> FlexibleState:
+) -> tuple[Any, ...]:
     """Advance the components ``s`` by ``dt`` in ``n_sub`` IMEX substeps (the inputs held,
-    the torques already saturated); the new state by name. Floats with ``m = math`` or
+    the torques already saturated); the new state by name, a ``FlexibleState``. Floats with ``m = math`` or
     ``(N,)`` arrays with ``numpy``."""
     if n_sub < 1:
         raise ValueError(f"n_sub must be >= 1, got {n_sub}")

@@ -55,14 +55,14 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
 from ...params import Robot
 from ...validation import real
 from .. import rigid
-from ..inputs import Inputs
+from ..inputs import Inputs, state_tuple
 
 __all__ = [
     "FlexibleState",
@@ -103,20 +103,15 @@ STATE_DIM = 10
 X, Y, TH, PHR, PHL, U, WLAT, OM, OMR, OML = range(10)
 
 
-class FlexibleState(NamedTuple):
-    """The flexible plant's state by name: floats (the single env) or ``(N,)`` arrays (the
-    columns of an ``(N, 10)`` batch). The order is the layout of the module docstring."""
-
-    x: Any  # position of the axle midpoint P0 [m]
-    y: Any  # [m]
-    theta: Any  # heading θ [rad]
-    phi_r: Any  # right wheel angle φR [rad]
-    phi_l: Any  # left wheel angle φL [rad]
-    u: Any  # forward velocity of P0 [m/s]
-    w: Any  # lateral velocity of P0, the lateral slip [m/s]
-    omega: Any  # yaw rate ω [rad/s]
-    spin_r: Any  # right wheel spin rate ΩR [rad/s]
-    spin_l: Any  # left wheel spin rate ΩL [rad/s]
+#: the state by name: ``FlexibleState(x, y, theta, phi_r, phi_l, u, w, omega, spin_r, spin_l)``
+FlexibleState = state_tuple(
+    "FlexibleState",
+    ("u", "w", "omega", "spin_r", "spin_l"),
+    __name__,
+    "The flexible plant's state by name: the shared pose and wheel angles, the forward and "
+    "lateral velocity ``u, w`` of P0 [m/s], the yaw rate ``omega`` [rad/s] and the wheel spin "
+    "rates ``spin_r, spin_l`` (ΩR, ΩL) [rad/s] (module docstring).",
+)
 
 
 #: normalised stiffness coefficients (LAJD (2021), §2): D = D0/ε, G = G0/ε [N]
