@@ -85,13 +85,15 @@ PINNED: dict[tuple[str, str], dict[str, float]] = {
         "torque_rate": 0.08388277857036024,
         "peak_slip": 0.0,
     },
+    # the shipped ppo_parking is the median of 5 training seeds since 2026-12-22 (seed 3; it
+    # settles 1.28 m short of the target, as 3 of the 5 seeds do; docs/results.md)
     ("parking", "ppo_parking"): {
-        "rmse_pos": 0.24523573691369233,
-        "rmse_pos_ss": 0.001549432707882146,
-        "max_pos": 0.01886362855710199,
-        "rmse_heading": 1.7279749788785936,
-        "effort": 0.5778748052692217,
-        "torque_rate": 0.08300263144072445,
+        "rmse_pos": 1.2627282230761308,
+        "rmse_pos_ss": 1.2761755902836476,
+        "max_pos": 1.276186018106767,
+        "rmse_heading": 0.013634685143151892,
+        "effort": 0.036949361533867096,
+        "torque_rate": 0.04944201062801864,
         "peak_slip": 0.0,
     },
     ("path_lemniscate", "slip_frenet"): {
