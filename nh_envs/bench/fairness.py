@@ -5,8 +5,9 @@ information and tuning budgets stated).
 A policy factory may declare ``fairness``: a mapping with the fields of :class:`Fairness` (an
 agent's factory derives it from its card; a new policy, the MPC or tuned laws, declares its own
 and joins the table); a ``like`` key names a law of :data:`CLASSICAL` whose row fills the fields
-the mapping leaves out (a tuned law: the law's knowledge, its own tuning budget). The classical laws of the four papers, which declare nothing, have their
-rows in :data:`CLASSICAL` (from their modules' docstrings and docs/controllers.md).
+the mapping leaves out (a tuned law: the law's knowledge, its own tuning budget). The classical
+laws of the four papers, which declare nothing, have their rows in :data:`CLASSICAL` (from their
+modules' docstrings and docs/controllers.md).
 
     python -m nh_envs.bench.fairness [--policies all]     # prints the Markdown table
 """

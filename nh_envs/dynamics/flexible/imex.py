@@ -249,8 +249,8 @@ def step_components(
     m: ModuleType = np,
 ) -> tuple[Any, ...]:
     """Advance the components ``s`` by ``dt`` in ``n_sub`` IMEX substeps (the inputs held,
-    the torques already saturated); the new state by name, a ``FlexibleState``. Floats with ``m = math`` or
-    ``(N,)`` arrays with ``numpy``."""
+    the torques already saturated); the new state by name, a ``FlexibleState``. Floats with
+    ``m = math`` or ``(N,)`` arrays with ``numpy``."""
     if n_sub < 1:
         raise ValueError(f"n_sub must be >= 1, got {n_sub}")
     h = dt / n_sub
